@@ -1,6 +1,16 @@
 """Stage 1: the machine description: its data model, and loading + checking YAML."""
 
-from fieldc.machine.model import Arm, Clustering, FieldsSpec, Joint, Link, Machine, Scanner, Switching
+from fieldc.machine.check import check_machine_text, load_machine
+from fieldc.machine.model import (
+    Arm,
+    Clustering,
+    FieldsSpec,
+    Joint,
+    Link,
+    Machine,
+    Scanner,
+    Switching,
+)
 
 __all__ = [
     "Arm",
@@ -11,4 +21,6 @@ __all__ = [
     "Machine",
     "Scanner",
     "Switching",
+    "check_machine_text",
+    "load_machine",
 ]

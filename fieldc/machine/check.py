@@ -1,0 +1,770 @@
+"""Load a machine description (YAML) and check it into a `Machine` (DESIGN section 3).
+
+`load_machine(path)` reads a file, `check_machine_text(text, path)` checks text. Both
+raise InputError listing every problem found, each located as file:line:col with its key
+path and what was expected against what arrived; they raise nothing else for bad input.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import os
+import re
+import stat
+from collections.abc import Callable
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import Any
+
+from fieldc.catalog import MODELS, ScannerModel
+from fieldc.errors import InputError, Problem
+from fieldc.machine.model import (
+    Arm,
+    Clustering,
+    FieldsSpec,
+    Joint,
+    Link,
+    Machine,
+    Scanner,
+    Switching,
+)
+from fieldc.machine.yamlmarks import Marked, load_marked
+
+MAX_CELLS = 5_000_000  # lookup cells over the whole joint box
+MAX_FILE_BYTES = 4 * 1024 * 1024  # a hand-written description is far smaller
+METHODS = ("kmeans", "refine")  # clustering.method
+FOOTPRINTS = ("wedge", "ray")  # fields.footprint
+OUTSIDE = ("stop", "fallback")  # outside
+MAX_SEED = 2**32 - 1  # what numpy / scikit-learn accept as a seed
+GRID_TOLERANCE_DEG = 1e-6  # fov ends within this of the device's beam grid snap onto it
+NAME_PATTERN = r"[A-Za-z_][A-Za-z0-9_-]{0,63}"
+_NAME_RE = re.compile(NAME_PATTERN)
+_NAME_RULE = "letters, digits, '_' and '-', starting with a letter or '_', at most 64"
+
+TOP_KEYS = ("name", "arm", "scanner", "fields", "clustering", "switching", "outside")
+ARM_KEYS = ("base", "joints")
+JOINT_KEYS = ("name", "range", "step", "max_speed", "link")
+LINK_KEYS = ("length", "width", "outline")
+SCANNER_KEYS = ("model", "position", "rotation", "mirrored", "resolution", "fov", "selection")
+FIELDS_KEYS = ("count", "margin", "measurement_error", "footprint", "tolerance")
+CLUSTERING_KEYS = ("method", "seed", "workload")
+SWITCHING_KEYS = ("latency",)
+
+
+def load_machine(path: str | os.PathLike[str]) -> Machine:
+    """Read and check the machine description at path (UTF-8 YAML)."""
+    shown = os.fspath(path)
+    data = _read_bytes(shown)
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line, col = _byte_line_col(data, exc.start)
+        raise InputError(
+            Problem(shown, line, col, "", f"not UTF-8 text: byte 0x{data[exc.start]:02x}")
+        ) from None
+    return check_machine_text(text, shown)
+
+
+def check_machine_text(text: str, path: str) -> Machine:
+    """Check the machine description in text; path names it in messages only."""
+    root, problems = load_marked(text, path)
+    if root is None:
+        what = "empty" if not text.strip() else "only comments"
+        raise InputError(
+            Problem(
+                path,
+                None,
+                None,
+                "",
+                f"the file is {what}; expected a machine description "
+                "(a mapping with at least name, arm and scanner)",
+            )
+        )
+    checker = _Checker(path, os.path.dirname(path))
+    checker.problems.extend(problems)
+    machine = checker.machine(root, text)
+    if checker.problems:
+        ordered = sorted(checker.problems, key=lambda p: (p.line or 0, p.col or 0))
+        raise InputError(list(ordered))
+    assert machine is not None, "a check refused a value without saying why (a bug)"
+    return machine
+
+
+def cells_per_joint(min_deg: float, max_deg: float, step_deg: float) -> int:
+    """Lookup cells of one joint: ceil((max - min) / step), at least 1 (DESIGN section 5).
+
+    Exact ceil, no tolerance: float noise can only add a sliver cell, never drop one."""
+    return max(1, math.ceil((max_deg - min_deg) / step_deg))
+
+
+def _read_bytes(path: str) -> bytes:
+    def fail(message: str) -> InputError:
+        return InputError(Problem(path, None, None, "", message))
+
+    try:
+        info = os.stat(path)
+        if stat.S_ISDIR(info.st_mode):
+            raise fail("is a folder; expected a machine description file (YAML)")
+        if not stat.S_ISREG(info.st_mode):
+            raise fail("is not a regular file; expected a machine description file (YAML)")
+        with open(path, "rb") as f:
+            data = f.read(MAX_FILE_BYTES + 1)
+    except OSError as exc:
+        raise fail(f"cannot read: {exc.strerror or exc}") from None
+    if len(data) > MAX_FILE_BYTES:
+        raise fail(f"is larger than {MAX_FILE_BYTES // (1024 * 1024)} MiB; not a machine file?")
+    return data
+
+
+def _byte_line_col(data: bytes, index: int) -> tuple[int, int]:
+    before = data[:index]
+    line = before.count(b"\n") + 1
+    start = before.rfind(b"\n") + 1
+    return line, len(before[start:].decode("utf-8", "replace")) + 1
+
+
+# ---------------------------------------------------------------- formatting
+
+
+def _fmt(x: float | Fraction) -> str:
+    """A number as a person writes it: 30, -0.5, 0.3333 (for 1/3)."""
+    if isinstance(x, Fraction) and x.denominator not in (1, 2, 4, 5, 8, 10, 20, 25, 50, 100):
+        return f"{float(x):.4f}".rstrip("0")
+    x = float(x)
+    if x.is_integer() and abs(x) < 1e15:
+        return str(int(x))
+    return repr(x)
+
+
+def _got(node: Marked) -> str:
+    v = node.value
+    if isinstance(v, dict):
+        return "a mapping" if v else "an empty mapping"
+    if isinstance(v, list):
+        return f"a list of {len(v)}" if v else "an empty list"
+    if v is None:
+        return node.text or "nothing"
+    if isinstance(v, str):
+        shown = v if len(v) <= 40 else v[:37] + "..."
+        return repr(shown)
+    return node.text or str(v)
+
+
+def _one_of(options: tuple[str, ...] | list[str]) -> str:
+    quoted = [f"'{o}'" for o in options]
+    if len(quoted) == 1:
+        return quoted[0]
+    return ", ".join(quoted[:-1]) + " or " + quoted[-1]
+
+
+def _suggest(word: str, options: tuple[str, ...] | list[str]) -> str:
+    close = difflib.get_close_matches(word, list(options), n=1, cutoff=0.6)
+    return f"; did you mean '{close[0]}'?" if close else ""
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
+@dataclass(frozen=True)
+class _Bound:
+    """A constraint on a number: (operator, limit) pairs, all must hold."""
+
+    ge: float | None = None
+    gt: float | None = None
+    le: float | None = None
+
+    def text(self) -> str:
+        if self.ge is not None and self.le is not None:
+            return f" from {_fmt(self.ge)} to {_fmt(self.le)}"
+        parts = []
+        if self.gt is not None:
+            parts.append(f"> {_fmt(self.gt)}")
+        if self.ge is not None:
+            parts.append(f">= {_fmt(self.ge)}")
+        if self.le is not None:
+            parts.append(f"<= {_fmt(self.le)}")
+        return (" " + " and ".join(parts)) if parts else ""
+
+    def holds(self, x: float) -> bool:
+        return (
+            (self.ge is None or x >= self.ge)
+            and (self.gt is None or x > self.gt)
+            and (self.le is None or x <= self.le)
+        )
+
+
+POSITIVE = _Bound(gt=0.0)
+NON_NEGATIVE = _Bound(ge=0.0)
+ANY = _Bound()
+
+
+# ---------------------------------------------------------------- the checker
+
+
+class _Checker:
+    """Walks a Marked tree, collecting problems; each check returns clean data or None."""
+
+    def __init__(self, path: str, folder: str):
+        self.path = path
+        self.folder = folder
+        self.problems: list[Problem] = []
+
+    def add(self, node: Marked, key: str, message: str) -> None:
+        self.problems.append(Problem(self.path, node.line, node.col, key, message))
+
+    # -- generic values
+
+    def mapping(
+        self,
+        node: Marked,
+        key: str,
+        allowed: tuple[str, ...],
+        required: tuple[str, ...] = (),
+        optional_section: bool = False,
+    ) -> dict[str, Marked] | None:
+        if node.bad:
+            return None
+        if node.value is None and optional_section:
+            return {}  # "switching:" with every key commented out: all defaults
+        if not node.is_mapping:
+            self.add(node, key, f"expected a mapping of {', '.join(allowed)}, got {_got(node)}")
+            return None
+        values: dict[str, Marked] = node.value
+        for name, key_node in node.keys.items():
+            if name not in allowed:
+                hint = _suggest(name, allowed) or f"; expected one of {', '.join(allowed)}"
+                self.add(key_node, _join(key, name), f"unknown key{hint}")
+        for name in required:
+            if name not in values:
+                self.add(node, _join(key, name), "required key is missing")
+        return {k: v for k, v in values.items() if k in allowed}
+
+    def number(self, node: Marked, key: str, bound: _Bound = ANY) -> float | None:
+        if node.bad:
+            return None
+        v = node.value
+        if not _is_number(v):
+            self.add(node, key, f"expected a number{bound.text()}, got {_got(node)}{_hint(v)}")
+            return None
+        if not math.isfinite(v):
+            self.add(node, key, f"expected a finite number{bound.text()}, got {node.text}")
+            return None
+        if not bound.holds(v):
+            self.add(node, key, f"expected a number{bound.text()}, got {node.text}")
+            return None
+        return float(v)
+
+    def integer(self, node: Marked, key: str, bound: _Bound) -> int | None:
+        if node.bad:
+            return None
+        v = node.value
+        if not isinstance(v, int) or isinstance(v, bool) or not bound.holds(v):
+            self.add(node, key, f"expected an integer{bound.text()}, got {_got(node)}{_hint(v)}")
+            return None
+        return v
+
+    def boolean(self, node: Marked, key: str) -> bool | None:
+        if node.bad:
+            return None
+        if not isinstance(node.value, bool):
+            self.add(node, key, f"expected true or false, got {_got(node)}")
+            return None
+        return node.value
+
+    def choice(self, node: Marked, key: str, options: tuple[str, ...]) -> str | None:
+        if node.bad:
+            return None
+        v = node.value
+        if not isinstance(v, str) or v not in options:
+            hint = _suggest(v, options) if isinstance(v, str) else ""
+            self.add(node, key, f"expected {_one_of(options)}, got {_got(node)}{hint}")
+            return None
+        return v
+
+    def numbers(self, node: Marked, key: str, n: int, what: str) -> list[float] | None:
+        """A list of exactly n finite numbers, e.g. what='[x, y]'."""
+        if node.bad:
+            return None
+        if not node.is_sequence or len(node.value) != n:
+            self.add(node, key, f"expected {what} ({n} numbers), got {_got(node)}")
+            return None
+        out = [self.number(item, f"{key}[{i}]") for i, item in enumerate(node.value)]
+        return None if any(x is None for x in out) else out  # type: ignore[return-value]
+
+    def identifier(self, node: Marked, key: str, what: str) -> str | None:
+        if node.bad:
+            return None
+        v = node.value
+        if not isinstance(v, str) or not _NAME_RE.fullmatch(v):
+            scalar = not isinstance(v, str | list | dict | type(None))
+            quote = " (quote it to make it text)" if scalar else ""
+            self.add(
+                node,
+                key,
+                f"expected {what} ({_NAME_RULE} characters), got {_got(node)}{quote}",
+            )
+            return None
+        return v
+
+    # -- the sections
+
+    def machine(self, root: Marked, text: str) -> Machine | None:
+        top = self.mapping(root, "", TOP_KEYS, required=("name", "arm", "scanner"))
+        if top is None:
+            return None
+        name = self._opt(top, "name", lambda n: self.identifier(n, "name", "a machine name"))
+        arm = self._opt(top, "arm", self.arm)
+        scanner = self._opt(top, "scanner", self.scanner)
+        model = scanner.model if scanner is not None else _model_of(top)
+        limit = _limit(scanner)
+        fields = self.fields(top.get("fields"), model, scanner, limit)
+        clustering = self.clustering(top.get("clustering"))
+        switching = self.switching(top.get("switching"))
+        outside = self._opt(top, "outside", lambda n: self.choice(n, "outside", OUTSIDE))
+        if outside is None and "outside" not in top:
+            outside = "stop"
+
+        if fields is not None and outside == "fallback" and fields.count < 2:
+            section = top.get("fields")
+            count_node = section.value.get("count") if section and section.is_mapping else None
+            self.add(
+                count_node or top["outside"],
+                "fields.count",
+                "outside: fallback reserves one field for the whole joint box, "
+                f"so count must be >= 2, got {fields.count}",
+            )
+        if switching is not None and switching.latency_s > 0 and "arm" in top:
+            self._need_speeds(top["arm"], switching.latency_s)
+
+        parts = (name, arm, scanner, fields, clustering, switching, outside)
+        if any(p is None for p in parts):
+            return None
+        assert name is not None and arm is not None and scanner is not None
+        assert fields is not None and clustering is not None and switching is not None
+        assert outside is not None
+        return Machine(
+            name=name,
+            arm=arm,
+            scanner=scanner,
+            fields=fields,
+            clustering=clustering,
+            switching=switching,
+            outside=outside,
+            source_path=self.path,
+            source_text=text,
+        )
+
+    def _opt(self, values: dict[str, Marked], key: str, check: Callable[[Marked], Any]) -> Any:
+        """check(values[key]) if present, else None (the caller supplies the default)."""
+        return check(values[key]) if key in values else None
+
+    def arm(self, node: Marked) -> Arm | None:
+        m = self.mapping(node, "arm", ARM_KEYS, required=("joints",))
+        if m is None:
+            return None
+        base = self._opt(m, "base", lambda n: self.numbers(n, "arm.base", 2, "[x, y]"))
+        if base is None and "base" not in m:
+            base = [0.0, 0.0]
+        joints = self._opt(m, "joints", self.joints)
+        if base is None or joints is None:
+            return None
+        return Arm(joints=joints, base_m=(base[0], base[1]))
+
+    def joints(self, node: Marked) -> tuple[Joint, ...] | None:
+        if node.bad:
+            return None
+        if not node.is_sequence or not node.value:
+            self.add(node, "arm.joints", f"expected a non-empty list of joints, got {_got(node)}")
+            return None
+        joints = [self.joint(item, f"arm.joints[{i}]") for i, item in enumerate(node.value)]
+        seen: dict[str, int] = {}
+        for i, item in enumerate(node.value):
+            name = item.value.get("name") if item.is_mapping else None
+            if name is None or not isinstance(name.value, str):
+                continue
+            if name.value in seen:
+                self.add(
+                    name,
+                    f"arm.joints[{i}].name",
+                    f"duplicate joint name '{name.value}' (also arm.joints[{seen[name.value]}])",
+                )
+                joints[i] = None
+            else:
+                seen[name.value] = i
+        if any(j is None for j in joints):
+            return None
+        checked: tuple[Joint, ...] = tuple(joints)  # type: ignore[arg-type]
+        ratios = [(j.max_deg - j.min_deg) / j.step_deg for j in checked]
+        if not all(math.isfinite(r) for r in ratios):  # a range wider than floats hold
+            self.add(node, "arm.joints", f"the joint grid has more than {MAX_CELLS:,} cells")
+            return None
+        counts = [cells_per_joint(j.min_deg, j.max_deg, j.step_deg) for j in checked]
+        total = math.prod(counts)
+        if total > MAX_CELLS:
+            product = " x ".join(f"{j.name} {c:,}" for j, c in zip(checked, counts, strict=True))
+            self.add(
+                node,
+                "arm.joints",
+                f"the joint grid has {total:,} cells ({product}), more than the limit of "
+                f"{MAX_CELLS:,}; use larger steps",
+            )
+            return None
+        return checked
+
+    def joint(self, node: Marked, key: str) -> Joint | None:
+        m = self.mapping(node, key, JOINT_KEYS, required=("name", "range", "step", "link"))
+        if m is None:
+            return None
+        name = self._opt(m, "name", lambda n: self.identifier(n, f"{key}.name", "a joint name"))
+        rng = self._opt(m, "range", lambda n: self.numbers(n, f"{key}.range", 2, "[min, max]"))
+        if rng is not None and rng[0] > rng[1]:
+            self.add(m["range"], f"{key}.range", f"min {_fmt(rng[0])} is above max {_fmt(rng[1])}")
+            rng = None
+        step = self._opt(m, "step", lambda n: self.number(n, f"{key}.step", POSITIVE))
+        if step is not None and rng is not None and rng[0] < rng[1] and step > rng[1] - rng[0]:
+            width = rng[1] - rng[0]
+            self.add(
+                m["step"],
+                f"{key}.step",
+                f"expected a step <= {_fmt(width)} (the width of range "
+                f"[{_fmt(rng[0])}, {_fmt(rng[1])}]), got {_fmt(step)}",
+            )
+            step = None
+        speed = self._opt(m, "max_speed", lambda n: self.number(n, f"{key}.max_speed", POSITIVE))
+        link = self._opt(m, "link", lambda n: self.link(n, f"{key}.link"))
+        if None in (name, rng, step, link) or ("max_speed" in m and speed is None):
+            return None
+        return Joint(
+            name=name,  # type: ignore[arg-type]
+            min_deg=rng[0],  # type: ignore[index]
+            max_deg=rng[1],  # type: ignore[index]
+            step_deg=step,  # type: ignore[arg-type]
+            link=link,  # type: ignore[arg-type]
+            max_speed_deg_s=speed,
+        )
+
+    def link(self, node: Marked, key: str) -> Link | None:
+        m = self.mapping(node, key, LINK_KEYS, required=("length",))
+        if m is None:
+            return None
+        length = self._opt(m, "length", lambda n: self.number(n, f"{key}.length", POSITIVE))
+        if "width" in m and "outline" in m:
+            self.add(
+                m["outline"],
+                f"{key}.outline",
+                "give either width (a capsule) or outline (a polygon), not both",
+            )
+            return None
+        if "width" not in m and "outline" not in m:
+            self.add(
+                node,
+                key,
+                "the link needs a body: width (a capsule of that width around the segment "
+                "from the joint to the next) or outline (a polygon [[x, y], ...] in the "
+                "link frame)",
+            )
+            return None
+        if "width" in m:
+            width = self.number(m["width"], f"{key}.width", POSITIVE)
+            if length is None or width is None:
+                return None
+            return Link(length_m=length, width_m=width)
+        outline = self.outline(m["outline"], f"{key}.outline")
+        if length is None or outline is None:
+            return None
+        return Link(length_m=length, outline_m=outline)
+
+    def outline(self, node: Marked, key: str) -> tuple[tuple[float, float], ...] | None:
+        if node.bad:
+            return None
+        if not node.is_sequence or len(node.value) < 3:
+            self.add(
+                node, key, f"expected a polygon: a list of >= 3 points [x, y], got {_got(node)}"
+            )
+            return None
+        points = [self.numbers(p, f"{key}[{i}]", 2, "[x, y]") for i, p in enumerate(node.value)]
+        if any(p is None for p in points):
+            return None
+        pts = [(p[0], p[1]) for p in points]  # type: ignore[index]
+        if len(pts) >= 4 and pts[0] == pts[-1]:
+            pts = pts[:-1]  # closed by repeating the first point: the same polygon
+        reason = _polygon_problem(pts)
+        if reason:
+            self.add(node, key, reason)
+            return None
+        return tuple(pts)
+
+    def scanner(self, node: Marked) -> Scanner | None:
+        m = self.mapping(node, "scanner", SCANNER_KEYS, required=("model", "position"))
+        if m is None:
+            return None
+        model = self._opt(m, "model", self.model)
+        position = self._opt(
+            m, "position", lambda n: self.numbers(n, "scanner.position", 2, "[x, y]")
+        )
+        rotation = self._opt(m, "rotation", lambda n: self.number(n, "scanner.rotation"))
+        if rotation is None and "rotation" not in m:
+            rotation = 0.0
+        mirrored = self._opt(m, "mirrored", lambda n: self.boolean(n, "scanner.mirrored"))
+        if mirrored is None and "mirrored" not in m:
+            mirrored = False
+        resolution = fov = selection = None
+        if model is not None:
+            resolution = self._opt(m, "resolution", lambda n: self.resolution(n, model))
+            if "resolution" not in m:
+                half = Fraction(1, 2)
+                resolution = half if half in model.resolutions_deg else min(model.resolutions_deg)
+            fov = self._opt(m, "fov", lambda n: self.fov(n, model, resolution))
+            if "fov" not in m:
+                fov = (model.angle_min_deg, model.angle_max_deg)
+            selection = self._opt(
+                m, "selection", lambda n: self.choice(n, "scanner.selection", model.selections)
+            )
+            if "selection" not in m:
+                selection = "host" if "host" in model.selections else model.selections[0]
+        parts = (model, position, rotation, mirrored, resolution, fov, selection)
+        if any(p is None for p in parts):
+            return None
+        return Scanner(
+            model=model,  # type: ignore[arg-type]
+            position_m=(position[0], position[1]),  # type: ignore[index]
+            rotation_deg=rotation,  # type: ignore[arg-type]
+            mirrored=mirrored,  # type: ignore[arg-type]
+            resolution_deg=resolution,  # type: ignore[arg-type]
+            fov_deg=fov,  # type: ignore[arg-type]
+            selection=selection,  # type: ignore[arg-type]
+        )
+
+    def model(self, node: Marked) -> ScannerModel | None:
+        if node.bad:
+            return None
+        v = node.value
+        if not isinstance(v, str) or v not in MODELS:
+            hint = _suggest(v, list(MODELS)) if isinstance(v, str) else ""
+            self.add(
+                node,
+                "scanner.model",
+                f"expected a known scanner model ({', '.join(MODELS)}), got {_got(node)}{hint}",
+            )
+            return None
+        return MODELS[v]
+
+    def resolution(self, node: Marked, model: ScannerModel) -> Fraction | None:
+        value = self.number(node, "scanner.resolution", POSITIVE)
+        if value is None:
+            return None
+        exact = model.match_resolution(value)
+        if exact is None:
+            offered = ", ".join(_fmt(r) for r in model.resolutions_deg)
+            self.add(
+                node,
+                "scanner.resolution",
+                f"the {model.name} offers resolutions {offered} deg, got {node.text}",
+            )
+        return exact
+
+    def fov(
+        self, node: Marked, model: ScannerModel, resolution: Fraction | None
+    ) -> tuple[float, float] | None:
+        key = "scanner.fov"
+        pair = self.numbers(node, key, 2, "[start, end] in device degrees")
+        if pair is None:
+            return None
+        start, end = pair
+        lo, hi = model.angle_min_deg, model.angle_max_deg
+        tol = GRID_TOLERANCE_DEG
+        if start < lo - tol or end > hi + tol:
+            self.add(
+                node,
+                key,
+                f"expected angles within the {model.name}'s {_fmt(lo)} .. {_fmt(hi)} deg, "
+                f"got [{_fmt(start)}, {_fmt(end)}]",
+            )
+            return None
+        if not start < end:
+            self.add(node, key, f"start {_fmt(start)} must be below end {_fmt(end)}")
+            return None
+        if resolution is None:
+            return None
+        snapped = []
+        for i, angle in enumerate((start, end)):
+            steps = (angle - lo) / float(resolution)
+            k = round(steps)
+            if abs(steps - k) * float(resolution) > tol:
+                below = Fraction(lo) + math.floor(steps) * resolution
+                self.add(
+                    node.value[i],
+                    f"{key}[{i}]",
+                    f"expected an angle on the {model.name}'s beam grid "
+                    f"({_fmt(lo)} + k * {_fmt(resolution)} deg), got {node.value[i].text}; "
+                    f"nearest: {_fmt(below)} or {_fmt(below + resolution)}",
+                )
+                return None
+            snapped.append(float(Fraction(lo) + k * resolution))
+        return snapped[0], snapped[1]
+
+    def fields(
+        self,
+        node: Marked | None,
+        model: ScannerModel | None,
+        scanner: Scanner | None,
+        limit: int | None,
+    ) -> FieldsSpec | None:
+        m = {} if node is None else self.mapping(node, "fields", FIELDS_KEYS, optional_section=True)
+        if m is None:
+            return None
+        count: int | None = 10 if limit is None else min(10, limit)
+        if "count" in m:
+            count = self.integer(m["count"], "fields.count", _Bound(ge=1))
+            if count is not None and limit is not None and scanner is not None and count > limit:
+                self.add(
+                    m["count"],
+                    "fields.count",
+                    f"the {scanner.model.name} with selection '{scanner.selection}' offers at "
+                    f"most {limit} fields, got {count}",
+                )
+                count = None
+        margin = self._number_or(m, "margin", "fields.margin", NON_NEGATIVE, 0.25)
+        error_default = model.error_m if model is not None else FieldsSpec().measurement_error_m
+        error = self._number_or(
+            m, "measurement_error", "fields.measurement_error", NON_NEGATIVE, error_default
+        )
+        footprint: str | None = "wedge"
+        if "footprint" in m:
+            footprint = self.choice(m["footprint"], "fields.footprint", FOOTPRINTS)
+        tolerance = self._number_or(m, "tolerance", "fields.tolerance", POSITIVE, 0.02)
+        parts = (count, margin, error, footprint, tolerance)
+        if any(p is None for p in parts):
+            return None
+        return FieldsSpec(
+            count=count,  # type: ignore[arg-type]
+            margin_m=margin,  # type: ignore[arg-type]
+            measurement_error_m=error,  # type: ignore[arg-type]
+            footprint=footprint,  # type: ignore[arg-type]
+            tolerance_m=tolerance,  # type: ignore[arg-type]
+        )
+
+    def _number_or(
+        self, m: dict[str, Marked], name: str, key: str, bound: _Bound, default: float
+    ) -> float | None:
+        return self.number(m[name], key, bound) if name in m else default
+
+    def clustering(self, node: Marked | None) -> Clustering | None:
+        m = (
+            {}
+            if node is None
+            else self.mapping(node, "clustering", CLUSTERING_KEYS, optional_section=True)
+        )
+        if m is None:
+            return None
+        method: str | None = "kmeans"
+        if "method" in m:
+            method = self.choice(m["method"], "clustering.method", METHODS)
+        seed: int | None = 0
+        if "seed" in m:
+            seed = self.integer(m["seed"], "clustering.seed", _Bound(ge=0, le=MAX_SEED))
+        workload: str | None = None
+        if "workload" in m:
+            workload = self.workload(m["workload"])
+        if method is None or seed is None or ("workload" in m and workload is None):
+            return None
+        return Clustering(method=method, seed=seed, workload=workload)
+
+    def workload(self, node: Marked) -> str | None:
+        key = "clustering.workload"
+        if node.bad:
+            return None
+        v = node.value
+        if not isinstance(v, str) or not v:
+            self.add(node, key, f"expected the path of a CSV file, got {_got(node)}")
+            return None
+        resolved = v if os.path.isabs(v) else os.path.join(self.folder, v)
+        if not os.path.isfile(resolved):
+            self.add(
+                node,
+                key,
+                f"no such file: {resolved} (a relative path is relative to the machine file)",
+            )
+            return None
+        return resolved
+
+    def switching(self, node: Marked | None) -> Switching | None:
+        m = (
+            {}
+            if node is None
+            else self.mapping(node, "switching", SWITCHING_KEYS, optional_section=True)
+        )
+        if m is None:
+            return None
+        latency = self._number_or(m, "latency", "switching.latency", NON_NEGATIVE, 0.0)
+        return None if latency is None else Switching(latency_s=latency)
+
+    def _need_speeds(self, arm_node: Marked, latency_s: float) -> None:
+        """Each joint needs max_speed when switching takes time (DESIGN section 6)."""
+        joints = arm_node.value.get("joints") if arm_node.is_mapping else None
+        if joints is None or not joints.is_sequence:
+            return
+        for i, item in enumerate(joints.value):
+            if not item.is_mapping or "max_speed" in item.value:
+                continue
+            name = item.value.get("name")
+            called = f"'{name.value}'" if name is not None and isinstance(name.value, str) else ""
+            self.add(
+                item,
+                f"arm.joints[{i}].max_speed",
+                f"required: switching.latency is {_fmt(latency_s)} s, so joint {called} needs "
+                "max_speed (deg/s) to widen its cells by max_speed * latency",
+            )
+
+
+def _join(key: str, name: str) -> str:
+    return f"{key}.{name}" if key else name
+
+
+def _hint(v: Any) -> str:
+    """Why a value that looks like a number is not one."""
+    if isinstance(v, str):
+        try:
+            float(v)
+        except ValueError:
+            return ""
+        return " (text, not a number: remove the quotes)"
+    return ""
+
+
+def _model_of(top: dict[str, Marked]) -> ScannerModel | None:
+    """The scanner model named in the file even if the scanner section has other problems."""
+    scanner = top.get("scanner")
+    if scanner is None or not scanner.is_mapping:
+        return None
+    model = scanner.value.get("model")
+    if model is None or not isinstance(model.value, str):
+        return None
+    return MODELS.get(model.value)
+
+
+def _limit(scanner: Scanner | None) -> int | None:
+    return None if scanner is None else scanner.model.max_fields(scanner.selection)
+
+
+def _polygon_problem(points: list[tuple[float, float]]) -> str:
+    """Why points are not a simple polygon with area, or "" if they are."""
+    import shapely
+    from shapely.geometry import LinearRing, MultiPoint, Polygon
+
+    if len(set(points)) < 3:
+        return "expected a polygon with >= 3 distinct points"
+    if not MultiPoint(points).convex_hull.area > 0:
+        return "expected a polygon with area, got points on one line"
+    ring = LinearRing(points)
+    polygon = Polygon(ring)
+    if not ring.is_simple or not polygon.is_valid:
+        reason = shapely.is_valid_reason(polygon)
+        where = re.search(r"\[([-0-9.e+]+) ([-0-9.e+]+)\]", reason)
+        at = f" at ({_fmt(float(where[1]))}, {_fmt(float(where[2]))})" if where else ""
+        return f"expected a simple polygon, got edges that cross or touch{at}"
+    if not polygon.area > 0:  # pragma: no cover (a valid polygon has area)
+        return "expected a polygon with area, got none"
+    return ""
