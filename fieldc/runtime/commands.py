@@ -1,0 +1,99 @@
+"""The runtime's click commands: select, export-c, monitor. Thin: each turns its options
+into one call and prints the result; the heavy imports live inside the commands.
+
+(This module does not import fieldc.cli, which imports it: the exit-code epilog is its own.)
+"""
+
+from __future__ import annotations
+
+import json
+
+import click
+
+EXIT_CODES = """\b
+Exit codes:
+  0  ok (also when the answer is: stop)
+  1  bad input: a missing, changed or malformed build folder, a wrong number of angles,
+     an angle that is not a finite number
+  2  usage error
+  3  the build is not proved (refused unless --allow-unproved)
+  4  device or connection failure (monitor)
+"""
+
+
+def _emit_json(data: object) -> None:
+    click.echo(json.dumps(data, sort_keys=True))
+
+
+def parse_angles(texts: tuple[str, ...] | list[str], names: tuple[str, ...]) -> list[float]:
+    """Angles as written on a command line or an input line; InputError for a word that is
+    not a number (NaN and inf parse here and are refused by select)."""
+    from fieldc.errors import InputError
+
+    angles = []
+    for i, text in enumerate(texts):
+        try:
+            angles.append(float(text))
+        except ValueError:
+            name = f" ({names[i]})" if i < len(names) else ""
+            raise InputError(
+                f"angle {i + 1}{name}: expected a number of degrees, got {text!r}"
+            ) from None
+    return angles
+
+
+def describe(rt, angles_deg: list[float], sel) -> str:
+    """One line for people: the selected field and how to activate it, or stop."""
+    if sel.stop:
+        return f"stop: {rt.outside_reason(angles_deg)} (outside the joint box, policy stop)"
+    where = f" (fallback: {rt.outside_reason(angles_deg)})" if sel.outside else ""
+    return f"field {sel.field}{where}: {sel.activation.describe()}"
+
+
+@click.command("select", context_settings={"ignore_unknown_options": True}, epilog=EXIT_CODES)
+@click.argument("outdir", type=click.Path(file_okay=False))
+@click.argument("angles", nargs=-1, metavar="ANGLE...")
+@click.option("--json", "as_json", is_flag=True, help="Print the selection as JSON on stdout.")
+@click.option(
+    "--allow-unproved", is_flag=True, help="Select from a build that is not proved (testing)."
+)
+def select(outdir: str, angles: tuple[str, ...], as_json: bool, allow_unproved: bool) -> None:
+    """Print the field that build folder OUTDIR selects for a pose: one ANGLE per joint,
+    degrees, in the machine's joint order (negative angles need no `--`).
+
+    Outside the joint box the answer is `stop` or the fallback field (the build's
+    `outside` policy). NaN, inf and a wrong number of angles are errors (exit 1)."""
+    from fieldc.runtime.lookup import load
+
+    rt = load(outdir, require_proved=not allow_unproved)
+    angles_deg = parse_angles(angles, rt.joint_names)
+    sel = rt.select(angles_deg)
+    if as_json:
+        data = sel.as_dict()
+        data["angles_deg"] = angles_deg
+        data["joints"] = list(rt.joint_names)
+        cell = rt.cell_of(angles_deg)
+        data["cell"] = None if cell is None else list(cell)
+        _emit_json(data)
+    else:
+        click.echo(describe(rt, angles_deg, sel))
+
+
+@click.command("export-c", epilog=EXIT_CODES)
+@click.argument("outdir", type=click.Path(file_okay=False))
+@click.option(
+    "-o",
+    "--out",
+    "out_dir",
+    type=click.Path(file_okay=False),
+    default=None,
+    help="Folder for fieldc_select.h and fieldc_select.c (default: OUTDIR/c).",
+)
+def export_c(outdir: str, out_dir: str | None) -> None:
+    """Write a dependency-free C99 header and source for build folder OUTDIR: the lookup
+    table and `int fieldc_select(const double angles_deg[])` (-1: stop), for controllers
+    that cannot run Python. Compile with any C99 compiler; no libraries needed."""
+    from fieldc.runtime.export_c import export_c as export
+
+    header, source = export(outdir, out_dir)
+    click.echo(f"fieldc: wrote {header} and {source}", err=True)

@@ -1,0 +1,116 @@
+"""Hand-written build folders for the runtime tests: lookup.json, fields.json and a
+certificate.json with the right sha256s, in the formats of DESIGN section 7."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+# joints as (name, min_deg, max_deg, step_deg): cells = ceil((max - min) / step)
+SMALL_JOINTS = (
+    ("boom", -10.0, 80.0, 2.0),  # 45 cells, max on a boundary
+    ("arm", -130.0, -20.0, 4.0),  # 27.5 -> 28 cells, the last narrower
+    ("tool", -110.0, 30.0, 10.0),  # 14 cells
+)
+
+
+def cell_count(lo: float, hi: float, step: float) -> int:
+    return max(1, int(np.ceil((hi - lo) / step - 1e-9)))
+
+
+def sha256(data: bytes) -> str:
+    return "sha256:" + hashlib.sha256(data).hexdigest()
+
+
+def write_folder(
+    folder: Path,
+    *,
+    joints=SMALL_JOINTS,
+    n_fields: int = 10,
+    model: str = "LMS111",
+    selection: str = "host",
+    outside: str = "stop",
+    beams: int = 541,
+    seed: int = 0,
+    table: list[int] | None = None,
+    proved: bool = True,
+) -> Path:
+    """Write a small but complete build folder; field_of_cell random (seeded) unless given.
+    With outside fallback the last field is the fallback and no cell selects it."""
+    rng = np.random.default_rng(seed)
+    folder.mkdir(parents=True, exist_ok=True)
+    joint_docs = [
+        {"name": n, "min_deg": lo, "max_deg": hi, "step_deg": st, "cells": cell_count(lo, hi, st)}
+        for n, lo, hi, st in joints
+    ]
+    n_cells = int(np.prod([j["cells"] for j in joint_docs]))
+    cell_fields = n_fields - 1 if outside == "fallback" else n_fields
+    if table is None:
+        table = rng.integers(0, cell_fields, size=n_cells).tolist()
+    fallback = n_fields - 1 if outside == "fallback" else None
+    lookup = {
+        "format": "fieldc.lookup/1",
+        "joints": joint_docs,
+        "field_of_cell": table,
+        "outside": {"policy": outside, "field": fallback},
+        "selection": selection,
+    }
+    fields = {
+        "format": "fieldc.fields/1",
+        "machine": "small",
+        "scanner": {
+            "model": model,
+            "position": [-0.6, 0.9],
+            "rotation_deg": -90.0,
+            "mirrored": False,
+            "start_deg": -45.0,
+            "resolution_deg": 0.5,
+            "beams": beams,
+            "footprint_deg": 0.5,
+            "measurement_error_m": 0.06,
+        },
+        "margin_m": 0.2,
+        "fields": [
+            {"index": k, "distances_mm": rng.integers(0, 5000, size=beams).tolist()}
+            for k in range(n_fields)
+        ],
+    }
+    files = {
+        "lookup.json": json.dumps(lookup, indent=1).encode(),
+        "fields.json": json.dumps(fields, indent=1).encode(),
+        "machine.yaml": b"name: small\n",
+    }
+    for name, data in files.items():
+        (folder / name).write_bytes(data)
+    certificate = {
+        "format": "fieldc.certificate/1",
+        "method": "fieldc" if proved else "paper",
+        "proved": proved,
+        "hashes": {name: sha256(data) for name, data in files.items()},
+        "inputs": {"latency_s": 0.0, "max_speed_deg_s": [None] * len(joints), "outside": outside},
+    }
+    (folder / "certificate.json").write_text(json.dumps(certificate, indent=1))
+    return folder
+
+
+def rewrite(folder: Path, name: str, edit) -> None:
+    """Edit one JSON file of a folder and re-sign it in the certificate (a consistent but
+    malformed build, for the schema checks)."""
+    path = folder / name
+    doc = json.loads(path.read_text())
+    edit(doc)
+    data = json.dumps(doc).encode()
+    path.write_bytes(data)
+    cert_path = folder / "certificate.json"
+    cert = json.loads(cert_path.read_text())
+    cert["hashes"][name] = sha256(data)
+    cert_path.write_text(json.dumps(cert))
+
+
+@pytest.fixture
+def small_folder(tmp_path: Path) -> Path:
+    return write_folder(tmp_path / "small")
