@@ -127,10 +127,10 @@ def _byte_line_col(data: bytes, index: int) -> tuple[int, int]:
 # ---------------------------------------------------------------- formatting
 
 
-def _fmt(x: float | Fraction) -> str:
-    """A number as a person writes it: 30, -0.5, 0.3333 (for 1/3)."""
+def _fmt(x: float | Fraction, digits: int = 4) -> str:
+    """A number as a person writes it: 30, -0.5, 0.3333 (for 1/3; digits after the point)."""
     if isinstance(x, Fraction) and x.denominator not in (1, 2, 4, 5, 8, 10, 20, 25, 50, 100):
-        return f"{float(x):.4f}".rstrip("0")
+        return f"{float(x):.{digits}f}".rstrip("0")
     x = float(x)
     if x.is_integer() and abs(x) < 1e15:
         return str(int(x))
@@ -273,13 +273,15 @@ class _Checker:
             return None
         return node.value
 
-    def choice(self, node: Marked, key: str, options: tuple[str, ...]) -> str | None:
+    def choice(
+        self, node: Marked, key: str, options: tuple[str, ...], whose: str = ""
+    ) -> str | None:
         if node.bad:
             return None
         v = node.value
         if not isinstance(v, str) or v not in options:
             hint = _suggest(v, options) if isinstance(v, str) else ""
-            self.add(node, key, f"expected {_one_of(options)}, got {_got(node)}{hint}")
+            self.add(node, key, f"expected {_one_of(options)}{whose}, got {_got(node)}{hint}")
             return None
         return v
 
@@ -520,7 +522,11 @@ class _Checker:
             if "fov" not in m:
                 fov = (model.angle_min_deg, model.angle_max_deg)
             selection = self._opt(
-                m, "selection", lambda n: self.choice(n, "scanner.selection", model.selections)
+                m,
+                "selection",
+                lambda n: self.choice(
+                    n, "scanner.selection", model.selections, f" (what the {model.name} offers)"
+                ),
             )
             if "selection" not in m:
                 selection = "host" if "host" in model.selections else model.selections[0]
@@ -599,7 +605,7 @@ class _Checker:
                     f"{key}[{i}]",
                     f"expected an angle on the {model.name}'s beam grid "
                     f"({_fmt(lo)} + k * {_fmt(resolution)} deg), got {node.value[i].text}; "
-                    f"nearest: {_fmt(below)} or {_fmt(below + resolution)}",
+                    f"nearest: {_fmt(below, 6)} or {_fmt(below + resolution, 6)}",
                 )
                 return None
             snapped.append(float(Fraction(lo) + k * resolution))
