@@ -251,23 +251,18 @@ def _check_joints(check: _Checker, doc: dict) -> tuple[JointAxis, ...] | None:
         if step <= 0:
             check.fail(f"{where}.step_deg", f"expected a positive step, got {step}")
             continue
-        # The runtime's own cell index of max must be the last cell, or one past it when
-        # max lies on a cell boundary: otherwise cells would be missing (the clamp would
-        # hand poses to a field never proved for them) or unreachable.
-        last_index = int((hi - lo) / step)
-        if last_index not in (cells - 1, cells):
+        # The edges are min + step*k and max (the build's own): the last cell must be
+        # non-empty and at most one step wide (up to rounding), or the count is not the
+        # build's for this range.
+        last_width = hi - (lo + step * (cells - 1))
+        if (hi == lo and cells != 1) or (hi > lo and not 0 < last_width <= step * (1 + 1e-6)):
             check.fail(
                 f"{where}.cells",
-                f"{cells} cells do not fit range [{lo}, {hi}] with step {step} "
-                f"(max falls in cell {last_index})",
+                f"{cells} cells do not fit range [{lo:g}, {hi:g}] with step {step:g} "
+                f"(the last cell would be {last_width:g} deg wide)",
             )
             continue
-        joint = JointAxis(name, lo, hi, step, cells)
-        edges = joint.edges_deg
-        if hi > lo and any(e1 <= e0 for e0, e1 in zip(edges[:-1], edges[1:], strict=True)):
-            check.fail(f"{where}.cells", f"the last of {cells} cells is empty")
-            continue
-        joints.append(joint)
+        joints.append(JointAxis(name, lo, hi, step, cells))
     return tuple(joints) if len(joints) == len(joints_raw) else None
 
 
