@@ -12,6 +12,9 @@ from fractions import Fraction
 from pathlib import Path
 
 import pytest
+import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from fieldc.catalog import MODELS
 from fieldc.errors import InputError
@@ -834,3 +837,50 @@ def test_numbers_survive_exactly():
     m = load(edit({18: "  position: [-0.9000000000000001, 1e-3]"}))
     assert m.scanner.position_m == (-0.9000000000000001, 0.001)
     assert not math.isnan(m.scanner.position_m[0])
+
+
+# ---------------------------------------------------------------- property: valid round trip
+
+FINITE = st.floats(-1e4, 1e4, allow_nan=False, allow_infinity=False)
+
+
+@st.composite
+def valid_joint(draw, index: int):
+    lo, hi = sorted((draw(FINITE), draw(FINITE)))
+    width = hi - lo
+    if width > 0:
+        step = draw(st.floats(width / 1000, width, allow_nan=False))
+    else:
+        step = draw(st.floats(1e-3, 1e3))
+    length = draw(st.floats(1e-3, 100))
+    body = draw(st.floats(1e-3, 10))
+    return {"name": f"j{index}", "range": [lo, hi], "step": step,
+            "link": {"length": length, "width": body}}  # fmt: skip
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.data())
+def test_valid_values_come_back_unchanged(data):
+    n = data.draw(st.integers(1, 3))
+    joints = [data.draw(valid_joint(i)) for i in range(n)]
+    doc = {
+        "name": "r",
+        "arm": {"joints": joints, "base": [data.draw(FINITE), data.draw(FINITE)]},
+        "scanner": {"model": "LMS511", "position": [data.draw(FINITE), data.draw(FINITE)],
+                    "rotation": data.draw(FINITE)},
+        "fields": {"margin": data.draw(st.floats(0, 10)), "count": data.draw(st.integers(1, 10))},
+    }  # fmt: skip
+    text = yaml.safe_dump(doc, sort_keys=False)
+    cells = math.prod(cells_per_joint(j["range"][0], j["range"][1], j["step"]) for j in joints)
+    if cells > MAX_CELLS:
+        assert any("use larger steps" in line for line in problems(text))
+        return
+    m = load(text)
+    for joint, spec in zip(m.arm.joints, joints, strict=True):
+        assert (joint.min_deg, joint.max_deg, joint.step_deg) == (*spec["range"], spec["step"])
+        assert joint.link == Link(spec["link"]["length"], spec["link"]["width"])
+    assert m.arm.base_m == tuple(doc["arm"]["base"])
+    assert m.scanner.position_m == tuple(doc["scanner"]["position"])
+    assert m.scanner.rotation_deg == doc["scanner"]["rotation"]
+    assert (m.fields.margin_m, m.fields.count) == (doc["fields"]["margin"], doc["fields"]["count"])
+    assert m.source_text == text

@@ -152,7 +152,7 @@ class MarkedLoader(yaml.SafeLoader):
             path = f"{key}.{name}" if key else name
             if name in keys:
                 first = keys[name]
-                self._problem(key_node, path, f"duplicate key (first at line {first.line})")
+                self._problem(key_node, path, f"duplicate key (first at {first.line}:{first.col})")
                 continue
             keys[name] = _at(key_node, name, text=name)
             values[name] = self._marked(value_node, path)
@@ -219,6 +219,10 @@ def _syntax_problem(exc: yaml.YAMLError, text: str, path: str) -> Problem:
         elif exc.context and exc.context_mark is not None and exc.problem_mark is not None:
             cm = exc.context_mark
             message += f" ({exc.context} at {cm.line + 1}:{cm.column + 1})"
+        if "'\\t'" in message:
+            message += "; YAML indents with spaces, not tabs"
+        elif message.startswith("expected <block end>"):
+            message += "; check the indentation"
         if mark is None:
             return Problem(path, None, None, "", message)
         return Problem(path, mark.line + 1, mark.column + 1, "", message)
