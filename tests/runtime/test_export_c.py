@@ -26,7 +26,7 @@ DRIVER = r"""
 #include "fieldc_select.h"
 
 /* reads FIELDC_JOINTS doubles per pose (native byte order) from argv[1];
-   prints the selected field and its activation per pose */
+   prints the selected field, its activation and LFErec field per pose */
 int main(int argc, char **argv)
 {
     double pose[FIELDC_JOINTS];
@@ -36,7 +36,7 @@ int main(int argc, char **argv)
     }
     while (fread(pose, sizeof pose[0], FIELDC_JOINTS, f) == FIELDC_JOINTS) {
         int field = fieldc_select(pose);
-        printf("%d %d\n", field, fieldc_activation(field));
+        printf("%d %d %d\n", field, fieldc_activation(field), fieldc_lferec_field(field));
     }
     fclose(f);
     return 0;
@@ -72,7 +72,7 @@ def random_poses(rt, rng: np.random.Generator, n: int) -> np.ndarray:
 
 
 def compile_and_run(folder: Path, work: Path, poses: np.ndarray) -> np.ndarray:
-    """(n, 2) int: C's field and activation per pose."""
+    """(n, 3) int: C's field, activation and LFErec field per pose."""
     header, source = export_c(folder, work / "c")
     driver = work / "driver.c"
     driver.write_text(DRIVER)
@@ -85,21 +85,22 @@ def compile_and_run(folder: Path, work: Path, poses: np.ndarray) -> np.ndarray:
     data = work / "poses.bin"
     np.ascontiguousarray(poses, dtype=np.float64).tofile(data)
     out = subprocess.run([str(exe), str(data)], check=True, capture_output=True, text=True)
-    return np.array(out.stdout.split(), dtype=np.int64).reshape(-1, 2)
+    return np.array(out.stdout.split(), dtype=np.int64).reshape(-1, 3)
 
 
 def python_answers(rt, poses: np.ndarray) -> np.ndarray:
-    """(n, 2) int: the Python runtime's field (-1 for stop and for a broken reading, as
-    the C code answers those) and activation."""
-    out = np.empty((len(poses), 2), dtype=np.int64)
+    """(n, 3) int: the Python runtime's field (-1 for stop and for a broken reading, as
+    the C code answers those), activation and LFErec field."""
+    out = np.empty((len(poses), 3), dtype=np.int64)
     for i, pose in enumerate(poses.tolist()):
         if not all(math.isfinite(a) for a in pose):
             with pytest.raises(InputError):
                 rt.select(pose)
-            out[i] = (-1, -1)
+            out[i] = (-1, -1, -1)
             continue
         sel = rt.select(pose)
-        out[i] = (-1, -1) if sel.stop else (sel.field, sel.activation.value)
+        a = sel.activation
+        out[i] = (-1, -1, -1) if sel.stop else (sel.field, a.value, a.lferec_field)
     return out
 
 
