@@ -19,7 +19,7 @@ from hypothesis import strategies as st
 from fieldc.catalog import MODELS
 from fieldc.errors import InputError
 from fieldc.machine import Link, Machine, check_machine_text, load_machine
-from fieldc.machine.check import MAX_CELLS, METHODS, cells_per_joint
+from fieldc.machine.check import MAX_CELLS, METHODS, max_cells_per_joint
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -422,7 +422,7 @@ def test_a_single_value_range_takes_any_step():
     m = load(edit({6: "      range: [5, 5]", 7: "      step: 100"}))
     boom = m.arm.joints[0]
     assert (boom.min_deg, boom.max_deg, boom.step_deg) == (5, 5, 100)
-    assert cells_per_joint(boom.min_deg, boom.max_deg, boom.step_deg) == 1
+    assert max_cells_per_joint(boom.min_deg, boom.max_deg, boom.step_deg) == 1
 
 
 def test_step_equal_to_the_range_is_one_cell():
@@ -761,9 +761,9 @@ def test_grid_product_over_joints():
 
 def test_grid_counts_a_narrower_last_cell():
     # [0, 10] in steps of 3: cells [0,3) [3,6) [6,9) [9,10]
-    assert cells_per_joint(0, 10, 3) == 4
-    assert cells_per_joint(0, 9, 3) == 3
-    assert cells_per_joint(0, 0, 3) == 1
+    assert max_cells_per_joint(0, 10, 3) == 4
+    assert max_cells_per_joint(0, 9, 3) == 3
+    assert max_cells_per_joint(0, 0, 3) == 1
     assert MAX_CELLS == 5_000_000
 
 
@@ -871,7 +871,7 @@ def test_valid_values_come_back_unchanged(data):
         "fields": {"margin": data.draw(st.floats(0, 10)), "count": data.draw(st.integers(1, 10))},
     }  # fmt: skip
     text = yaml.safe_dump(doc, sort_keys=False)
-    cells = math.prod(cells_per_joint(j["range"][0], j["range"][1], j["step"]) for j in joints)
+    cells = math.prod(max_cells_per_joint(j["range"][0], j["range"][1], j["step"]) for j in joints)
     if cells > MAX_CELLS:
         assert any("use larger steps" in line for line in problems(text))
         return
@@ -884,3 +884,13 @@ def test_valid_values_come_back_unchanged(data):
     assert m.scanner.rotation_deg == doc["scanner"]["rotation"]
     assert (m.fields.margin_m, m.fields.count) == (doc["fields"]["margin"], doc["fields"]["count"])
     assert m.source_text == text
+
+
+@settings(max_examples=200, deadline=None)
+@given(FINITE, st.floats(0, 1e4), st.floats(1e-3, 1e3))
+def test_grid_limit_never_counts_fewer_cells_than_the_grid_stage(lo, width, step):
+    from fieldc.cells import cells_per_joint
+
+    hi = lo + width
+    assert max_cells_per_joint(lo, hi, step) >= cells_per_joint(lo, hi, step)
+    assert max_cells_per_joint(lo, hi, step) <= cells_per_joint(lo, hi, step) + 1

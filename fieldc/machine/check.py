@@ -91,10 +91,10 @@ def check_machine_text(text: str, path: str) -> Machine:
     return machine
 
 
-def cells_per_joint(min_deg: float, max_deg: float, step_deg: float) -> int:
-    """Lookup cells of one joint: ceil((max - min) / step), at least 1 (DESIGN section 5).
-
-    Exact ceil, no tolerance: float noise can only add a sliver cell, never drop one."""
+def max_cells_per_joint(min_deg: float, max_deg: float, step_deg: float) -> int:
+    """Lookup cells of one joint for the MAX_CELLS limit: ceil((max - min) / step), at least
+    1 (DESIGN section 5). Exact ceil, no tolerance, so never fewer than the grid stage
+    (fieldc.cells) makes: a grid that passes this limit passes it there too."""
     return max(1, math.ceil((max_deg - min_deg) / step_deg))
 
 
@@ -402,7 +402,7 @@ class _Checker:
         if not all(math.isfinite(r) for r in ratios):  # a range wider than floats hold
             self.add(node, "arm.joints", f"the joint grid has more than {MAX_CELLS:,} cells")
             return None
-        counts = [cells_per_joint(j.min_deg, j.max_deg, j.step_deg) for j in checked]
+        counts = [max_cells_per_joint(j.min_deg, j.max_deg, j.step_deg) for j in checked]
         total = math.prod(counts)
         if total > MAX_CELLS:
             product = " x ".join(f"{j.name} {c:,}" for j, c in zip(checked, counts, strict=True))
