@@ -145,6 +145,13 @@ def test_value_that_does_not_fit_its_tag():
     assert problems(text) == ["x.yaml:6:13: arm.joints[0].step: 'two' cannot be read as !!int"]
 
 
+def test_huge_integer_is_refused_briefly():
+    text = VALID.replace("step: 2.0", "step: " + "9" * 5000)
+    assert problems(text) == [
+        "x.yaml:6:13: arm.joints[0].step: '" + "9" * 37 + "...' cannot be read as !!int"
+    ]
+
+
 def test_explicit_plain_tags_are_fine():
     m = check_machine_text(VALID.replace("step: 2.0", "step: !!float 2"), "x.yaml")
     assert m.arm.joints[0].step_deg == 2.0

@@ -122,9 +122,10 @@ class MarkedLoader(yaml.SafeLoader):
             return self._refuse(node, key, _tag_message(tag))
         try:
             value = self.construct_object(node)
-        except (ValueError, TypeError, KeyError, AttributeError, yaml.YAMLError) as exc:
-            del exc  # the YAML text does not fit its tag, e.g. "!!int abc"
-            return self._refuse(node, key, f"{node.value!r} cannot be read as {_short_tag(tag)}")
+        except (ValueError, TypeError, KeyError, AttributeError, yaml.YAMLError):
+            # the YAML text does not fit its tag, e.g. "!!int abc"
+            text = node.value if len(node.value) <= 40 else node.value[:37] + "..."
+            return self._refuse(node, key, f"{text!r} cannot be read as {_short_tag(tag)}")
         return _at(node, value, text=node.value)
 
     def _key(self, node: yaml.Node, key: str) -> str | None:
