@@ -92,5 +92,12 @@ def build(machine_file: str, out_dir: str | None, method: str, quiet: bool, as_j
         emit_json(summary.as_dict())
 
 
+from fieldc.runtime.commands import export_c, monitor, select  # noqa: E402
+
+main.add_command(select)
+main.add_command(export_c)
+main.add_command(monitor)
+
+
 if __name__ == "__main__":  # pragma: no cover
     main()

@@ -25,23 +25,6 @@ def _emit_json(data: object) -> None:
     click.echo(json.dumps(data, sort_keys=True))
 
 
-def parse_angles(texts: tuple[str, ...] | list[str], names: tuple[str, ...]) -> list[float]:
-    """Angles as written on a command line or an input line; InputError for a word that is
-    not a number (NaN and inf parse here and are refused by select)."""
-    from fieldc.errors import InputError
-
-    angles = []
-    for i, text in enumerate(texts):
-        try:
-            angles.append(float(text))
-        except ValueError:
-            name = f" ({names[i]})" if i < len(names) else ""
-            raise InputError(
-                f"angle {i + 1}{name}: expected a number of degrees, got {text!r}"
-            ) from None
-    return angles
-
-
 def describe(rt, angles_deg: list[float], sel) -> str:
     """One line for people: the selected field and how to activate it, or stop."""
     if sel.stop:
@@ -63,7 +46,7 @@ def select(outdir: str, angles: tuple[str, ...], as_json: bool, allow_unproved: 
 
     Outside the joint box the answer is `stop` or the fallback field (the build's
     `outside` policy). NaN, inf and a wrong number of angles are errors (exit 1)."""
-    from fieldc.runtime.lookup import load
+    from fieldc.runtime.lookup import load, parse_angles
 
     rt = load(outdir, require_proved=not allow_unproved)
     angles_deg = parse_angles(angles, rt.joint_names)
@@ -97,3 +80,56 @@ def export_c(outdir: str, out_dir: str | None) -> None:
 
     header, source = export(outdir, out_dir)
     click.echo(f"fieldc: wrote {header} and {source}", err=True)
+
+
+@click.command("monitor", epilog=EXIT_CODES)
+@click.argument("outdir", type=click.Path(file_okay=False))
+@click.option(
+    "--port",
+    "url",
+    required=True,
+    help="The scanner: a serial device (/dev/ttyUSB0) or socket://HOST:2112.",
+)
+@click.option(
+    "--dialect",
+    type=click.Choice(["b", "a"]),
+    default="b",
+    show_default=True,
+    help="CoLa-B or CoLa-A (the port's EIHstCola setting).",
+)
+@click.option(
+    "--baud", "baudrate", type=int, default=115200, show_default=True, help="Serial only."
+)
+@click.option(
+    "--timeout",
+    "timeout_s",
+    type=float,
+    default=5.0,
+    show_default=True,
+    help="Seconds to wait for each answer.",
+)
+@click.option(
+    "--allow-unproved", is_flag=True, help="Monitor a build that is not proved (testing)."
+)
+def monitor(
+    outdir: str, url: str, dialect: str, baudrate: int, timeout_s: float, allow_unproved: bool
+) -> None:
+    """Read joint angles from stdin, one pose per line (degrees, separated by spaces or
+    commas), and print for each pose one JSON line: the field the build OUTDIR selects and
+    whether the scanner reports it free or infringed (LFErec). `state` is free,
+    infringed, invalid (the scanner does not evaluate that field), missing, stop (outside
+    the joint box) or error (the line is no pose); only free means clear. Exit 1 at the
+    end if any line was no pose; exit 4 when the scanner fails."""
+    import sys
+
+    from fieldc.errors import InputError
+    from fieldc.runtime.lookup import load
+    from fieldc.runtime.monitor import ScannerLink, run_monitor
+    from fieldc.sick.transport import PortSettings, Transport
+
+    rt = load(outdir, require_proved=not allow_unproved)
+    settings = PortSettings(url=url, baudrate=baudrate, timeout_s=timeout_s, dialect=dialect)
+    with Transport(settings) as transport:
+        bad = run_monitor(rt, sys.stdin, ScannerLink(transport), _emit_json)
+    if bad:
+        raise InputError(f"{bad} input line{'s' if bad > 1 else ''} held no pose (see above)")

@@ -155,6 +155,21 @@ class Runtime:
         )
 
 
+def parse_angles(words: Sequence[str], names: Sequence[str]) -> list[float]:
+    """Angles as written on a command line or an input line, degrees. InputError for a
+    word that is not a number (NaN and inf parse here; select refuses them)."""
+    angles = []
+    for i, word in enumerate(words):
+        try:
+            angles.append(float(word))
+        except ValueError:
+            name = f" ({names[i]})" if i < len(names) else ""
+            raise InputError(
+                f"angle {i + 1}{name}: expected a number of degrees, got {word!r}"
+            ) from None
+    return angles
+
+
 def load(folder: str | Path, *, require_proved: bool = True) -> Runtime:
     """Load an output folder once (lookup.json and fields.json checked against
     certificate.json) for select(). Raises InputError naming the file on a missing

@@ -42,6 +42,7 @@ def write_folder(
     """Write a small but complete build folder; field_of_cell random (seeded) unless given.
     With outside fallback the last field is the fallback and no cell selects it."""
     rng = np.random.default_rng(seed)
+    resolution_deg = 1 / 3 if model == "TiM781" else 0.5
     folder.mkdir(parents=True, exist_ok=True)
     joint_docs = [
         {"name": n, "min_deg": lo, "max_deg": hi, "step_deg": st, "cells": cell_count(lo, hi, st)}
@@ -68,9 +69,9 @@ def write_folder(
             "rotation_deg": -90.0,
             "mirrored": False,
             "start_deg": -45.0,
-            "resolution_deg": 0.5,
+            "resolution_deg": resolution_deg,
             "beams": beams,
-            "footprint_deg": 0.5,
+            "footprint_deg": resolution_deg,
             "measurement_error_m": 0.06,
         },
         "margin_m": 0.2,
