@@ -1,0 +1,264 @@
+"""`fieldc build`: the pipeline from a machine file to an output folder.
+
+The stages run in the order of STAGES (or PAPER_STAGES for `--method paper`); each takes
+the build state and returns it with its own results added. Only `load` and `emit` touch
+the outside world.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from fieldc.machine import Machine
+from fieldc.progress import QUIET, Progress
+
+
+@dataclass(frozen=True)
+class State:
+    """What the stages have found so far (None = not yet)."""
+
+    machine_path: str
+    method: str
+    out_dir: Path | None
+    source_bytes: bytes = b""
+    machine: Machine | None = None
+    grid: object = None  # fieldc.cells.Grid
+    group: np.ndarray | None = None  # (n_cells,) field of each lookup cell
+    n_groups: int = 0
+    kernel: object = None  # fieldc.envelope.Kernel
+    lower_m: np.ndarray | None = None  # (n_groups, n_beams) exact, sampled poses
+    refined: object = None  # fieldc.refine.Refined
+    requirements_m: np.ndarray | None = None  # (n_fields, n_beams), bounded
+    distances_mm: np.ndarray | None = None  # (n_fields, n_beams)
+    fallback: int | None = None  # index of the field reserved for outside poses
+    near_m: float = math.inf  # closest approach of the arm to the scanner (sampled)
+    near_pose: np.ndarray | None = None
+    warnings: tuple[str, ...] = ()
+    files: dict = field(default_factory=dict)
+
+
+def describe_pose(machine: Machine, angles_deg) -> str:
+    return ", ".join(
+        f"{j.name} {a:.6g} deg" for j, a in zip(machine.arm.joints, angles_deg, strict=True)
+    )
+
+
+# ---- the stages -------------------------------------------------------------------
+
+
+def load(state: State, progress: Progress) -> State:
+    from fieldc.machine import load_machine
+
+    machine = load_machine(state.machine_path)
+    data = Path(state.machine_path).read_bytes()
+    return dataclasses.replace(state, machine=machine, source_bytes=data)
+
+
+def grid(state: State, progress: Progress) -> State:
+    from fieldc.cells import make_grid
+
+    return dataclasses.replace(state, grid=make_grid(state.machine.arm))
+
+
+def cluster(state: State, progress: Progress) -> State:
+    from fieldc.cluster import kmeans_groups
+
+    m = state.machine
+    count = m.fields.count - (1 if m.outside == "fallback" else 0)
+    with progress.stage("cluster") as advance:
+        group = kmeans_groups(m.arm, state.grid.centres_deg, count, m.clustering.seed)
+        advance(1)
+    return dataclasses.replace(state, group=group, n_groups=int(group.max()) + 1)
+
+
+def envelope(state: State, progress: Progress) -> State:
+    """Exact requirements at the cell centres: the fields' lower bounds; physical checks."""
+    from fieldc.envelope import FOV_OUT, Kernel
+    from fieldc.geometry import make_beams, make_pieces
+    from fieldc.refine import fov_error
+
+    m = state.machine
+    kernel = Kernel(
+        make_pieces(m),
+        make_beams(m),
+        np.array([j.link.length_m for j in m.arm.joints]),
+        m.arm.base_m,
+    )
+    centres = state.grid.centres_deg
+    with progress.stage("envelope") as advance:
+        lower, status, near, _ = kernel.exact(centres, state.group, state.n_groups)
+        advance(1)
+    out = np.flatnonzero(status & FOV_OUT)
+    if len(out):
+        raise fov_error(
+            centres[out], status[out], lambda p: describe_pose(m, p), f"{m.source_path}: "
+        )
+    k = int(np.argmin(near))
+    return dataclasses.replace(
+        state, kernel=kernel, lower_m=lower, near_m=float(near[k]), near_pose=centres[k]
+    )
+
+
+def refine(state: State, progress: Progress) -> State:
+    from fieldc.refine import refine as run
+
+    m = state.machine
+    halves = state.grid.halves_deg
+    if m.switching.latency_s > 0:
+        widen = np.array([(j.max_speed_deg_s or 0.0) * m.switching.latency_s for j in m.arm.joints])
+        halves = halves + widen[None, :]
+    with progress.stage("refine") as advance:
+        refined = run(
+            state.kernel,
+            state.grid.centres_deg,
+            halves,
+            state.group,
+            state.n_groups,
+            m.fields.tolerance_m,
+            state.lower_m,
+            lambda p: describe_pose(m, p),
+            advance,
+        )
+    return dataclasses.replace(state, refined=refined, requirements_m=refined.fields_m)
+
+
+def paper(state: State, progress: Progress) -> State:
+    """The paper's section 4 in place of envelope + refine: sampled poses, single rays,
+    bare centre lines, the margin added along the ray. Proves nothing."""
+    from fieldc.paper import paper_requirements
+
+    with progress.stage("paper rays") as advance:
+        req = paper_requirements(
+            state.machine, state.grid.centres_deg, state.group, state.n_groups
+        )
+        advance(1)
+    req = np.where(req > 0, req, -1.0)
+    return dataclasses.replace(state, requirements_m=req, lower_m=req)
+
+
+def fields(state: State, progress: Progress) -> State:
+    from fieldc.errors import InputError
+    from fieldc.fields import to_distances_mm
+
+    m = state.machine
+    error = 0.0 if state.method == "paper" else m.fields.measurement_error_m
+    req = state.requirements_m
+    fallback = None
+    if m.outside == "fallback":
+        # the per-beam maximum of all fields covers every cell of the box
+        req = np.vstack([req, req.max(axis=0, keepdims=True)])
+        fallback = len(req) - 1
+    mm = to_distances_mm(req, error)
+    limit_mm = m.scanner.model.range_max_m * 1000.0
+    if (mm > limit_mm).any():
+        g, i = np.unravel_index(int(np.argmax(mm)), mm.shape)
+        raise InputError(
+            f"{m.source_path}: scanner.model: field {g} needs {mm[g, i] / 1000:.3f} m on "
+            f"beam {i}, beyond the {m.scanner.model.name}'s range of "
+            f"{m.scanner.model.range_max_m:g} m: move the scanner closer to the arm"
+        )
+    warnings = list(state.warnings)
+    rmin = m.scanner.model.range_min_m
+    if state.near_m < rmin:
+        warnings.append(
+            f"the arm comes within {state.near_m:.3f} m of the scanner (at "
+            f"{describe_pose(m, state.near_pose)}), closer than the {m.scanner.model.name}'s "
+            f"minimum range of {rmin:g} m: objects there may not be measured reliably"
+        )
+    return dataclasses.replace(
+        state, distances_mm=mm, fallback=fallback, warnings=tuple(warnings)
+    )
+
+
+def emit(state: State, progress: Progress) -> State:
+    from fieldc.documents import build_documents
+    from fieldc.emit import write_folder
+
+    files = build_documents(state)
+    target = state.out_dir or Path("out") / state.machine.name
+    write_folder(target, files)
+    return dataclasses.replace(state, files=files, out_dir=Path(target))
+
+
+STAGES = (load, grid, cluster, envelope, refine, fields, emit)
+PAPER_STAGES = (load, grid, cluster, paper, fields, emit)
+
+
+@dataclass(frozen=True)
+class Summary:
+    machine: str
+    out_dir: str
+    method: str
+    fields: int
+    beams_in_use: int
+    beams: int
+    largest_mm: int
+    tolerance_m: float
+    tolerance_reached_m: float | None
+    cells: int
+    leaves: int
+    seconds: float
+    warnings: tuple[str, ...]
+
+    def text(self) -> str:
+        tol = (
+            f"tolerance reached {1000 * self.tolerance_reached_m:.1f} mm "
+            f"(asked {1000 * self.tolerance_m:.0f} mm)"
+            if self.tolerance_reached_m is not None
+            else "no tolerance (the paper's method proves nothing)"
+        )
+        return (
+            f"fieldc: built {self.machine} -> {self.out_dir} ({self.method})\n"
+            f"  {self.fields} fields over {self.cells} cells ({self.leaves} proved sub-cells)\n"
+            f"  beams in use {self.beams_in_use} of {self.beams}, largest distance "
+            f"{self.largest_mm / 1000:.3f} m\n"
+            f"  {tol}\n"
+            f"  {self.seconds:.1f} s"
+        )
+
+    def as_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+def build_machine_file(
+    machine_path: str,
+    out_dir: str | None = None,
+    *,
+    method: str = "fieldc",
+    progress: Progress = QUIET,
+) -> Summary:
+    start = time.monotonic()
+    state = State(
+        machine_path=str(machine_path),
+        method=method,
+        out_dir=Path(out_dir) if out_dir else None,
+    )
+    for stage in PAPER_STAGES if method == "paper" else STAGES:
+        state = stage(state, progress)
+    return summarise(state, time.monotonic() - start)
+
+
+def summarise(state: State, seconds: float) -> Summary:
+    mm = state.distances_mm
+    refined = state.refined
+    return Summary(
+        machine=state.machine.name,
+        out_dir=str(state.out_dir),
+        method=state.method,
+        fields=int(mm.shape[0]),
+        beams_in_use=int((mm > 0).any(axis=0).sum()),
+        beams=int(mm.shape[1]),
+        largest_mm=int(mm.max()),
+        tolerance_m=state.machine.fields.tolerance_m,
+        tolerance_reached_m=None if refined is None else refined.tolerance_reached_m,
+        cells=state.grid.n_cells,
+        leaves=int(refined.leaves.sum()) if refined is not None else state.grid.n_cells,
+        seconds=seconds,
+        warnings=state.warnings,
+    )

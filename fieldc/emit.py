@@ -1,0 +1,98 @@
+"""Stage 8: the output folder out/<name>/, written atomically.
+
+Everything is first written into a temporary folder beside the target, then renamed
+into place: a failed build never leaves a half-written folder that looks valid. An
+existing target is replaced only if it is a fieldc build (or empty); its `backups/`
+(scanner backups written by `fieldc upload`) move into the new folder. Same input,
+same bytes: JSON with a fixed layout, no timestamps.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+from fieldc.errors import InputError
+
+KEEP = ("backups",)  # sub-folders carried over from the build being replaced
+
+
+def dumps(doc: object) -> bytes:
+    """Deterministic JSON: two-space indent, keys in the order written, lists of numbers
+    on one line (fields and lookup tables stay readable), newline at the end."""
+    flat: list[str] = []
+
+    def mark(node: object) -> object:
+        if isinstance(node, dict):
+            return {k: mark(v) for k, v in node.items()}
+        if isinstance(node, (list, tuple)):
+            if node and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in node):
+                flat.append(json.dumps(list(node), allow_nan=False, separators=(",", ":")))
+                return f"\x00{len(flat) - 1}\x00"
+            return [mark(v) for v in node]
+        return node
+
+    text = json.dumps(mark(doc), indent=2, ensure_ascii=False, allow_nan=False)
+    for i, rendered in enumerate(flat):
+        text = text.replace(f'"\\u0000{i}\\u0000"', rendered, 1)
+    return (text + "\n").encode()
+
+
+def sha256(data: bytes) -> str:
+    return "sha256:" + hashlib.sha256(data).hexdigest()
+
+
+def looks_like_build(folder: Path) -> bool:
+    if not folder.exists():
+        return True
+    if not folder.is_dir():
+        return False
+    entries = [p.name for p in folder.iterdir()]
+    if not entries:
+        return True
+    try:
+        doc = json.loads((folder / "fields.json").read_text())
+        return doc.get("format", "").startswith("fieldc.fields/")
+    except (OSError, ValueError, AttributeError):
+        return False
+
+
+def write_folder(target: Path, files: dict[str, bytes]) -> None:
+    """Write files (relative name -> bytes) as the folder `target`, atomically."""
+    target = Path(target)
+    if not looks_like_build(target):
+        raise InputError(
+            f"{target}: exists and is not a fieldc build folder; refusing to replace it "
+            "(choose another -o)"
+        )
+    parent = target.parent
+    parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.tmp-", dir=parent))
+    old: Path | None = None
+    try:
+        for name, data in files.items():
+            path = tmp / name
+            path.parent.mkdir(parents=True, exist_ok=True)
+            with open(path, "wb") as fh:
+                fh.write(data)
+                fh.flush()
+                os.fsync(fh.fileno())
+        if target.exists():
+            for keep in KEEP:
+                if (target / keep).is_dir():
+                    shutil.copytree(target / keep, tmp / keep)
+            old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-", dir=parent))
+            os.rmdir(old)
+            os.rename(target, old)
+        os.rename(tmp, target)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        if old is not None and old.exists() and not target.exists():
+            os.rename(old, target)
+        raise
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)

@@ -1,0 +1,407 @@
+"""Stage 4b: the envelope kernel: per-beam requirements of cells, exact and bounded.
+
+For a tapered capsule S (the convex hull of disks A and B) and a beam's footprint W, the
+largest distance from the scanner P of S within W is the largest of: the far
+intersections of W's bounding rays with S (two disks and two tangent segments); and
+|A-P| + r_A (likewise B) when A's direction lies in W (DESIGN section 5). On an arc the
+distance peaks at the centre's direction, on a segment only at its ends, so nothing else
+can be larger. With the `ray` footprint only the beam's own ray counts.
+
+Requirements here are bare geometric distances in metres (no measurement error, no
+rounding); -1 means "no part of the arm on this beam". Compiled with numba; the drivers
+run cells in parallel on all cores.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from fieldc.geometry import Beams, Pieces
+
+NONE = -1.0  # requirement of a beam that sees nothing
+
+# status bits of a cell
+FOV_OUT = 1  # some (bounded) piece reaches outside the field of view
+INSIDE = 2  # the scanner lies inside some (bounded) piece
+
+
+@nb.njit(cache=True, inline="always")
+def _chord(h: float) -> float:
+    return 2.0 * math.sin(min(h, math.pi) * 0.5)
+
+
+@nb.njit(cache=True, inline="always")
+def _ray_far(px, py, ux, uy, ax, ay, ra, bx, by, rb, tang, tx) -> float:
+    """Far intersection distance along the ray P + t u (t >= 0) with the tapered capsule;
+    NONE if it misses. tx: (8,) tangent segment ends (q0x q0y q1x q1y for two segments)."""
+    best = NONE
+    wx, wy = ax - px, ay - py
+    b = ux * wx + uy * wy
+    disc = b * b - (wx * wx + wy * wy - ra * ra)
+    if disc >= 0.0:
+        t = b + math.sqrt(disc)
+        if t >= 0.0 and t > best:
+            best = t
+    wx, wy = bx - px, by - py
+    b = ux * wx + uy * wy
+    disc = b * b - (wx * wx + wy * wy - rb * rb)
+    if disc >= 0.0:
+        t = b + math.sqrt(disc)
+        if t >= 0.0 and t > best:
+            best = t
+    if tang:
+        for k in range(2):
+            q0x, q0y, q1x, q1y = tx[4 * k], tx[4 * k + 1], tx[4 * k + 2], tx[4 * k + 3]
+            ex, ey = q1x - q0x, q1y - q0y
+            den = ux * ey - uy * ex
+            if den != 0.0:
+                dx, dy = q0x - px, q0y - py
+                t = (dx * ey - dy * ex) / den
+                s = (dx * uy - dy * ux) / den
+                if 0.0 <= s <= 1.0 and t >= 0.0 and t > best:
+                    best = t
+    return best
+
+
+@nb.njit(cache=True, inline="always")
+def _wrap(a: float) -> float:
+    """Angle into (-pi, pi]."""
+    two_pi = 2.0 * math.pi
+    a = (a + math.pi) - two_pi * math.floor((a + math.pi) / two_pi)  # [0, 2 pi)
+    if a <= 0.0:
+        a += two_pi
+    return a - math.pi
+
+
+@nb.njit(cache=True)
+def _cell_requirements(
+    c, h, bounded, link, va, vb, r0, n_joints, lengths, base,
+    px, py, start, step, nb_, rot, mirror, wedge, ub, uc, buf, who, delta_out,
+):
+    """Requirements of one cell into buf (n_beams,), NONE where nothing; who[i] = piece
+    that set buf[i]. Returns (lo, hi, status, near): the beam range written (buf outside
+    it is untouched and must already be NONE), status bits, and the nearest distance from
+    P to any piece (exact geometry when not bounded)."""
+    # forward kinematics at the centre and the Lipschitz radii per joint
+    phi = np.empty(n_joints)
+    jx = np.empty(n_joints + 1)
+    jy = np.empty(n_joints + 1)
+    dcum = np.empty(n_joints + 1)  # dcum[m] = D_{m-1}
+    chords = np.empty(n_joints)
+    jx[0], jy[0] = base[0], base[1]
+    acc = 0.0
+    hacc = 0.0
+    dcum[0] = 0.0
+    for m in range(n_joints):
+        acc += c[m]
+        phi[m] = acc
+        jx[m + 1] = jx[m] + lengths[m] * math.cos(acc)
+        jy[m + 1] = jy[m] + lengths[m] * math.sin(acc)
+        hacc += h[m]
+        chords[m] = _chord(hacc) if bounded else 0.0
+        dcum[m + 1] = dcum[m] + lengths[m] * chords[m]
+    mid = start + 0.5 * (nb_ - 1) * step
+    ext_lo = start - 0.5 * step
+    ext_hi = start + (nb_ - 0.5) * step
+    lo_all = nb_
+    hi_all = -1
+    status = 0
+    near = np.inf
+    tx = np.empty(8)
+    for s in range(link.shape[0]):
+        m = link[s]
+        cs, sn = math.cos(phi[m]), math.sin(phi[m])
+        ax = jx[m] + cs * va[s, 0] - sn * va[s, 1]
+        ay = jy[m] + sn * va[s, 0] + cs * va[s, 1]
+        bx = jx[m] + cs * vb[s, 0] - sn * vb[s, 1]
+        by = jy[m] + sn * vb[s, 0] + cs * vb[s, 1]
+        ra = r0[s] + dcum[m] + math.hypot(va[s, 0], va[s, 1]) * chords[m]
+        rb = r0[s] + dcum[m] + math.hypot(vb[s, 0], vb[s, 1]) * chords[m]
+        delta_out[s] = max(ra, rb) - r0[s]
+        # outer tangent segments (absent when one disk contains the other)
+        ex, ey = bx - ax, by - ay
+        d = math.hypot(ex, ey)
+        tang = d > abs(ra - rb) and d > 0.0
+        if tang:
+            ex /= d
+            ey /= d
+            cg = (ra - rb) / d
+            sg = math.sqrt(max(0.0, 1.0 - cg * cg))
+            for k in range(2):
+                sgn = 1.0 if k == 0 else -1.0
+                nx = cg * ex - sgn * sg * ey
+                ny = cg * ey + sgn * sg * ex
+                tx[4 * k] = ax + ra * nx
+                tx[4 * k + 1] = ay + ra * ny
+                tx[4 * k + 2] = bx + rb * nx
+                tx[4 * k + 3] = by + rb * ny
+        # is P inside the piece? distance from P to the piece
+        da = math.hypot(ax - px, ay - py)
+        db = math.hypot(bx - px, by - py)
+        dist = min(da - ra, db - rb)
+        inside = dist <= 0.0
+        if tang:
+            for k in range(2):
+                q0x, q0y, q1x, q1y = tx[4 * k], tx[4 * k + 1], tx[4 * k + 2], tx[4 * k + 3]
+                sx, sy = q1x - q0x, q1y - q0y
+                ll = sx * sx + sy * sy
+                t = ((px - q0x) * sx + (py - q0y) * sy) / ll if ll > 0.0 else 0.0
+                t = min(1.0, max(0.0, t))
+                dist = min(dist, math.hypot(q0x + t * sx - px, q0y + t * sy - py))
+            # inside the convex quadrilateral T1a T1b T2b T2a?
+            qx = (tx[0], tx[2], tx[6], tx[4])
+            qy = (tx[1], tx[3], tx[7], tx[5])
+            pos = 0
+            neg = 0
+            for k in range(4):
+                k1 = (k + 1) % 4
+                cr = (qx[k1] - qx[k]) * (py - qy[k]) - (qy[k1] - qy[k]) * (px - qx[k])
+                if cr > 0.0:
+                    pos += 1
+                elif cr < 0.0:
+                    neg += 1
+            if pos == 0 or neg == 0:
+                inside = True
+        near = min(near, max(0.0, dist))
+        if inside:
+            status |= INSIDE | FOV_OUT
+            continue
+        # angular span of the piece as seen from P, in device angles
+        aa = math.atan2(ay - py, ax - px)
+        ab = math.atan2(by - py, bx - px)
+        ba = math.asin(min(1.0, ra / da))
+        bb = math.asin(min(1.0, rb / db))
+        dab = _wrap(ab - aa)
+        lo = min(-ba, dab - bb)
+        hi = max(ba, dab + bb)
+        if mirror > 0.0:
+            dlo = aa + lo - rot
+            dhi = aa + hi - rot
+        else:
+            dlo = rot - (aa + hi)
+            dhi = rot - (aa + lo)
+        shift = _wrap(0.5 * (dlo + dhi) - mid) - (0.5 * (dlo + dhi) - mid)
+        dlo += shift
+        dhi += shift
+        if dlo < ext_lo or dhi > ext_hi:
+            status |= FOV_OUT
+        # beams whose footprint may meet the span (one extra each side: exact anyway)
+        if wedge:
+            i0 = int(math.ceil((dlo - start) / step - 0.5)) - 1
+            i1 = int(math.floor((dhi - start) / step + 0.5)) + 1
+        else:
+            i0 = int(math.ceil((dlo - start) / step)) - 1
+            i1 = int(math.floor((dhi - start) / step)) + 1
+        i0 = max(i0, 0)
+        i1 = min(i1, nb_ - 1)
+        if i1 < i0:
+            continue
+        lo_all = min(lo_all, i0)
+        hi_all = max(hi_all, i1)
+        if wedge:
+            prev = _ray_far(px, py, ub[i0, 0], ub[i0, 1], ax, ay, ra, bx, by, rb, tang, tx)
+            # device angles of the disks' farthest points
+            fa = (aa - rot) * mirror
+            fa += _wrap(fa - mid) - (fa - mid)
+            fb = (ab - rot) * mirror
+            fb += _wrap(fb - mid) - (fb - mid)
+            ia = int(math.floor((fa - start) / step + 0.5)) if da > 0.0 else -10
+            ib = int(math.floor((fb - start) / step + 0.5)) if db > 0.0 else -10
+            for i in range(i0, i1 + 1):
+                nxt = _ray_far(
+                    px, py, ub[i + 1, 0], ub[i + 1, 1], ax, ay, ra, bx, by, rb, tang, tx
+                )
+                v = max(prev, nxt)
+                if i == ia:
+                    v = max(v, da + ra)
+                if i == ib:
+                    v = max(v, db + rb)
+                if v > buf[i]:
+                    buf[i] = v
+                    who[i] = s
+                prev = nxt
+        else:
+            for i in range(i0, i1 + 1):
+                v = _ray_far(px, py, uc[i, 0], uc[i, 1], ax, ay, ra, bx, by, rb, tang, tx)
+                if v > buf[i]:
+                    buf[i] = v
+                    who[i] = s
+    return lo_all, hi_all, status, near
+
+
+@nb.njit(cache=True, parallel=True)
+def _exact_pass(
+    centres, group, n_groups, link, va, vb, r0, lengths, base,
+    px, py, start, step, nb_, rot, mirror, wedge, ub, uc, n_chunks,
+):
+    """Exact requirements at cell centres, max-reduced per group: (n_groups, n_beams);
+    per cell: status bits, nearest distance, largest requirement."""
+    n, n_joints = centres.shape
+    out = np.full((n_chunks, n_groups, nb_), NONE)
+    status = np.zeros(n, dtype=np.int64)
+    near = np.empty(n)
+    far = np.empty(n)
+    zero = np.zeros(n_joints)
+    for t in nb.prange(n_chunks):
+        buf = np.full(nb_, NONE)
+        who = np.empty(nb_, dtype=np.int64)
+        delta = np.empty(link.shape[0])
+        for k in range(t * n // n_chunks, (t + 1) * n // n_chunks):
+            lo, hi, st, nr = _cell_requirements(
+                centres[k], zero, False, link, va, vb, r0, n_joints, lengths, base,
+                px, py, start, step, nb_, rot, mirror, wedge, ub, uc, buf, who, delta,
+            )
+            status[k] = st
+            near[k] = nr
+            g = group[k]
+            mx = NONE
+            for i in range(lo, hi + 1):
+                v = buf[i]
+                if v > out[t, g, i]:
+                    out[t, g, i] = v
+                if v > mx:
+                    mx = v
+                buf[i] = NONE
+            far[k] = mx
+    res = np.full((n_groups, nb_), NONE)
+    for t in range(n_chunks):
+        for g in range(n_groups):
+            for i in range(nb_):
+                if out[t, g, i] > res[g, i]:
+                    res[g, i] = out[t, g, i]
+    return res, status, near, far
+
+
+@nb.njit(cache=True, parallel=True)
+def _bounded_pass(
+    centres, halves, group, n_groups, lower, tol, accept_all, link, va, vb, r0, lever,
+    lengths, base, px, py, start, step, nb_, rot, mirror, wedge, ub, uc, n_chunks,
+):
+    """Bounded requirements of cells (every pose of the cell's box). A cell whose bound
+    exceeds its group's lower bound by more than tol on some beam, or leaves the field
+    of view, is rejected and gets the joint to split; otherwise it is folded into its
+    group's field. accept_all folds every cell that stays in the field of view.
+    Returns fields (n_groups, n_beams), reject (n,) bool, split_joint (n,), status (n,)."""
+    n, n_joints = centres.shape
+    out = np.full((n_chunks, n_groups, nb_), NONE)
+    reject = np.zeros(n, dtype=np.bool_)
+    split = np.zeros(n, dtype=np.int64)
+    status = np.zeros(n, dtype=np.int64)
+    for t in nb.prange(n_chunks):
+        buf = np.full(nb_, NONE)
+        who = np.zeros(nb_, dtype=np.int64)
+        delta = np.empty(link.shape[0])
+        for k in range(t * n // n_chunks, (t + 1) * n // n_chunks):
+            lo, hi, st, _ = _cell_requirements(
+                centres[k], halves[k], True, link, va, vb, r0, n_joints, lengths, base,
+                px, py, start, step, nb_, rot, mirror, wedge, ub, uc, buf, who, delta,
+            )
+            status[k] = st
+            g = group[k]
+            worst = -1
+            worst_delta = -1.0
+            if st != 0:
+                # out of the field of view: shrink the piece that grew most
+                for s in range(link.shape[0]):
+                    if delta[s] > worst_delta:
+                        worst_delta = delta[s]
+                        worst = s
+            elif not accept_all:
+                for i in range(lo, hi + 1):
+                    if buf[i] > lower[g, i] + tol:
+                        s = who[i]
+                        if delta[s] > worst_delta:
+                            worst_delta = delta[s]
+                            worst = s
+            if worst >= 0:
+                reject[k] = True
+                best = -1.0
+                for j in range(n_joints):
+                    contrib = halves[k, j] * lever[worst, j]
+                    if contrib > best:
+                        best = contrib
+                        split[k] = j
+            else:
+                for i in range(lo, hi + 1):
+                    if buf[i] > out[t, g, i]:
+                        out[t, g, i] = buf[i]
+            for i in range(lo, hi + 1):
+                buf[i] = NONE
+    res = np.full((n_groups, nb_), NONE)
+    for t in range(n_chunks):
+        for g in range(n_groups):
+            for i in range(nb_):
+                if out[t, g, i] > res[g, i]:
+                    res[g, i] = out[t, g, i]
+    return res, reject, split, status
+
+
+def _n_chunks(n: int) -> int:
+    return max(1, min(n, 8 * nb.get_num_threads()))
+
+
+def _lengths(pieces_machine_lengths: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(pieces_machine_lengths, dtype=np.float64)
+
+
+class Kernel:
+    """The envelope kernel bound to one machine's pieces and beams."""
+
+    def __init__(self, pieces: Pieces, beams: Beams, lengths_m: np.ndarray, base_m):
+        self.pieces = pieces
+        self.beams = beams
+        self.lengths = _lengths(lengths_m)
+        self.base = np.asarray(base_m, dtype=np.float64)
+        self._geo = (
+            beams.position_m[0],
+            beams.position_m[1],
+            beams.start_rad,
+            beams.step_rad,
+            beams.n,
+            beams.rotation_rad,
+            beams.mirror,
+            beams.wedge,
+            np.ascontiguousarray(beams.boundary_dirs()),
+            np.ascontiguousarray(beams.centre_dirs()),
+        )
+
+    def exact(self, centres_deg: np.ndarray, group: np.ndarray, n_groups: int):
+        """Exact requirements at poses, per group.
+
+        centres_deg: (n, n_joints) degrees; group: (n,) int64 in [0, n_groups).
+        Returns lower (n_groups, n_beams) metres (NONE = nothing), status (n,) int bits,
+        near (n,) metres, far (n,) metres (largest requirement of each pose)."""
+        p = self.pieces
+        c = np.ascontiguousarray(np.radians(centres_deg), dtype=np.float64)
+        g = np.ascontiguousarray(group, dtype=np.int64)
+        return _exact_pass(
+            c, g, n_groups, p.link, p.va_m, p.vb_m, p.r0_m, self.lengths, self.base,
+            *self._geo, _n_chunks(len(c)),
+        )
+
+    def bounded(
+        self,
+        centres_deg: np.ndarray,
+        halves_deg: np.ndarray,
+        group: np.ndarray,
+        lower: np.ndarray,
+        tol_m: float,
+        accept_all: bool = False,
+    ):
+        """Bounded requirements of cells (centres_deg, halves_deg: (n, n_joints) degrees).
+
+        Returns fields (n_groups, n_beams) metres from the accepted cells, reject (n,) bool,
+        split_joint (n,) int, status (n,) int bits."""
+        p = self.pieces
+        c = np.ascontiguousarray(np.radians(centres_deg), dtype=np.float64)
+        h = np.ascontiguousarray(np.radians(halves_deg), dtype=np.float64)
+        g = np.ascontiguousarray(group, dtype=np.int64)
+        lw = np.ascontiguousarray(lower, dtype=np.float64)
+        return _bounded_pass(
+            c, h, g, lw.shape[0], lw, float(tol_m), bool(accept_all), p.link, p.va_m,
+            p.vb_m, p.r0_m, p.lever_m, self.lengths, self.base, *self._geo,
+            _n_chunks(len(c)),
+        )

@@ -1,0 +1,127 @@
+"""Stage 6: fields sound by construction, tight by refinement (DESIGN section 5).
+
+A group's lower bound is the exact requirement of its sampled poses (cell centres, no
+bound). A cell is split (halving the joint that contributes most to the bound of the
+piece that exceeds) while its bounded requirement exceeds the lower bound by more than
+the tolerance on some beam; cells that never reach the field's maximum are never split.
+The field is the maximum of the accepted cells' bounded requirements: at least the exact
+envelope of every continuous pose (sound), at most `tolerance` above the lower bound
+(tight) wherever the depth limit was not reached.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from fieldc.envelope import FOV_OUT, INSIDE, NONE, Kernel
+from fieldc.errors import CoverageError, InputError
+
+MAX_DEPTH = 40  # splits below a lookup cell; each halves one joint
+
+
+@dataclass(frozen=True)
+class Refined:
+    """fields_m: (n_groups, n_beams) bounded requirement, metres, NONE = no arm
+    lower_m: (n_groups, n_beams) exact requirement of the sampled poses, metres
+    leaves: (n_groups,) accepted cells per group
+    depth_limited: cells accepted at MAX_DEPTH without meeting the tolerance
+    rounds: refinement rounds run
+    """
+
+    fields_m: np.ndarray
+    lower_m: np.ndarray
+    leaves: np.ndarray
+    depth_limited: int
+    rounds: int
+
+    @property
+    def tolerance_reached_m(self) -> float:
+        """Largest excess of a field over its lower bound, on beams in use."""
+        used = self.fields_m > NONE
+        if not used.any():
+            return 0.0
+        low = np.where(self.lower_m > NONE, self.lower_m, 0.0)
+        return float(np.max((self.fields_m - low)[used]))
+
+
+def refine(
+    kernel: Kernel,
+    centres_deg: np.ndarray,
+    halves_deg: np.ndarray,
+    group: np.ndarray,
+    n_groups: int,
+    tolerance_m: float,
+    lower_m: np.ndarray,
+    describe_pose,
+    progress_advance=lambda n=1, note="": None,
+) -> Refined:
+    """centres_deg, halves_deg: (n_cells, n_joints) degrees (halves already widened for
+    switching); group: (n_cells,) int; lower_m: (n_groups, n_beams) the exact pass over
+    the same centres. describe_pose(angles_deg) -> str names a pose in messages."""
+    fields = np.full_like(lower_m, NONE)
+    lower = lower_m.copy()
+    leaves = np.zeros(n_groups, dtype=np.int64)
+    c, h, g = centres_deg, halves_deg, group
+    depth = 0
+    depth_limited = 0
+    while len(c):
+        last = depth >= MAX_DEPTH
+        part, reject, split, status = kernel.bounded(c, h, g, lower, tolerance_m, last)
+        np.maximum(fields, part, out=fields)
+        leaves += np.bincount(g[~reject], minlength=n_groups)
+        if last:
+            bad = np.flatnonzero(reject)
+            if len(bad):
+                k = bad[0]
+                why = "the scanner" if status[k] & INSIDE else "the field of view"
+                raise CoverageError(
+                    f"cannot prove that the arm stays clear of {why} near "
+                    f"{describe_pose(c[k])} (cell half-widths "
+                    f"{', '.join(f'{x:.3g}' for x in h[k])} deg after {depth} splits)"
+                )
+            depth_limited = int(len(c))
+            break
+        idx = np.flatnonzero(reject)
+        progress_advance(1, f"round {depth + 1}: {len(c)} cells, {len(idx)} split")
+        if not len(idx):
+            break
+        c, h, g = _split(c[idx], h[idx], g[idx], split[idx])
+        part_low, st, _, _ = kernel.exact(c, g, n_groups)
+        out = np.flatnonzero(st & FOV_OUT)
+        if len(out):
+            raise fov_error(c[out], st[out], describe_pose)
+        np.maximum(lower, part_low, out=lower)
+        depth += 1
+    return Refined(fields, lower, leaves, depth_limited, depth + 1)
+
+
+def _split(c: np.ndarray, h: np.ndarray, g: np.ndarray, joint: np.ndarray):
+    """Halve each cell along its joint: 2n children (centres, halves, groups)."""
+    n = len(c)
+    rows = np.arange(n)
+    h2 = h.copy()
+    h2[rows, joint] *= 0.5
+    lo = c.copy()
+    hi = c.copy()
+    lo[rows, joint] -= h2[rows, joint]
+    hi[rows, joint] += h2[rows, joint]
+    return np.concatenate([lo, hi]), np.concatenate([h2, h2]), np.concatenate([g, g])
+
+
+def fov_error(
+    poses: np.ndarray, status: np.ndarray, describe_pose, where: str = ""
+) -> InputError:
+    """The physical impossibility of exact poses that leave the field of view."""
+    shown = "; ".join(describe_pose(p) for p in poses[:3])
+    more = f" (and {len(poses) - 3} more poses)" if len(poses) > 3 else ""
+    if (status & INSIDE).any():
+        return InputError(
+            f"{where}scanner.position: the dilated arm reaches the scanner itself at {shown}{more}: no field can "
+            "protect that pose; move the scanner or reduce the margin"
+        )
+    return InputError(
+        f"{where}scanner.fov: the arm leaves the scanner's field of view at {shown}{more}: widen fov or move "
+        "the scanner"
+    )
