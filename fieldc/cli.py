@@ -92,6 +92,12 @@ def build(machine_file: str, out_dir: str | None, method: str, quiet: bool, as_j
         emit_json(summary.as_dict())
 
 
+from fieldc.sick.commands import emulate, upload  # noqa: E402
+
+main.add_command(upload)
+main.add_command(emulate)
+
+
 from fieldc.runtime.commands import export_c, monitor, select  # noqa: E402
 
 main.add_command(select)

@@ -83,7 +83,8 @@ class FieldVariable:
             return "unconfigured"
         parts = [FIELD_TYPES.get(self.field_type, f"type {self.field_type}")]
         if self.segmented is not None:
-            parts.append(f"{len(self.segmented)} points")
+            n = len(self.segmented)
+            parts.append(f"{n} point{'s' if n != 1 else ''}")
         if self.name:
             parts.append(self.name)
         return ", ".join(parts)

@@ -112,7 +112,7 @@ def plan_upload(fields_doc: dict) -> UploadPlan:
     if abs(exact - first_index) > 1e-6 or first_index < 0 or first_index + beams - 1 > 0xFFFF:
         raise _problem(
             "scanner.start_deg",
-            f"{start} deg is not a beam of {model.name} at {float(resolution):g} deg "
+            f"{start:g} deg is not a beam of {model.name} at {float(resolution):g} deg "
             f"(angle index {exact:g} from {model.angle_offset_deg:g} deg)",
         )
     end_deg = start + (beams - 1) * float(resolution)

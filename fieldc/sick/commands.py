@@ -1,0 +1,201 @@
+"""The click commands `fieldc upload` and `fieldc emulate` (thin: options in, one call, print)."""
+
+from __future__ import annotations
+
+import os
+
+import click
+
+EXIT_HELP = """\b
+Exit codes:
+  0  ok
+  1  bad input (the build folder's files)
+  2  usage error
+  3  the build does not verify: refused
+  4  device or connection failure (the scanner is left as it was, the message says so)
+"""
+
+
+def _say(message: str) -> None:
+    click.echo(f"fieldc: {message}", err=True)
+
+
+@click.command(epilog=EXIT_HELP)
+@click.argument("outdir", type=click.Path(file_okay=False, exists=True))
+@click.option(
+    "--port",
+    "url",
+    metavar="URL",
+    help="Device path (/dev/ttyUSB0) or any pyserial URL (socket://HOST:2112).",
+)
+@click.option("--baud", type=int, default=115200, show_default=True, help="Serial baud rate.")
+@click.option("--bytesize", type=click.Choice(["5", "6", "7", "8"]), default="8", show_default=True)
+@click.option("--parity", type=click.Choice(list("NEOMS")), default="N", show_default=True)
+@click.option("--stopbits", type=click.Choice(["1", "1.5", "2"]), default="1", show_default=True)
+@click.option(
+    "--dialect",
+    type=click.Choice(["b", "a"]),
+    default="b",
+    show_default=True,
+    help="b: CoLa-B (binary), a: CoLa-A (ASCII). A port of the other dialect stays silent.",
+)
+@click.option(
+    "--timeout",
+    "timeout_s",
+    type=click.FloatRange(min=0.1),
+    default=30.0,
+    show_default=True,
+    help="Seconds to wait for each answer (the device can be silent for up to 30 s).",
+)
+@click.option(
+    "--level",
+    type=click.IntRange(2, 4),
+    default=3,
+    show_default=True,
+    help="Access level to log in at (2 maintenance, 3 authorized client, 4 service).",
+)
+@click.option("--dry-run", is_flag=True, help="Print the telegrams it would send; no port.")
+def upload(
+    outdir: str,
+    url: str | None,
+    baud: int,
+    bytesize: str,
+    parity: str,
+    stopbits: str,
+    dialect: str,
+    timeout_s: float,
+    level: int,
+    dry_run: bool,
+) -> None:
+    """Upload the fields of the build folder OUTDIR into a scanner.
+
+    Refuses unless `fieldc verify` passes on OUTDIR. Logs in (password from FIELDC_PASSWORD
+    or a hidden prompt), saves every field variable of the device to OUTDIR/backups/,
+    writes the build's fields, clears the unused variables, reads everything back and
+    compares, then saves (mEEwriteall) and applies (Run). If anything fails before saving,
+    the backup is written back: the scanner is left as it was.
+    """
+    from pathlib import Path
+
+    from fieldc.sick.telegrams import render_dry_run
+    from fieldc.sick.transport import PortSettings, Transport
+    from fieldc.sick.upload import check_verified, load_plan, upload_build
+
+    folder = Path(outdir)
+    if dry_run:
+        check_verified(folder)
+        click.echo(render_dry_run(load_plan(folder), dialect, level), nl=False)
+        return
+    if not url:
+        raise click.UsageError("--port URL is required (or --dry-run)")
+    check_verified(folder)
+    load_plan(folder)  # bad input is reported before asking for a password
+    password = os.environ.get("FIELDC_PASSWORD")
+    if password is None:
+        password = click.prompt(f"Password for level {level}", hide_input=True, err=True)
+    settings = PortSettings(
+        url=url,
+        baudrate=baud,
+        bytesize=int(bytesize),
+        parity=parity,
+        stopbits=float(stopbits) if stopbits == "1.5" else int(stopbits),
+        timeout_s=timeout_s,
+        dialect=dialect,
+    )
+    with Transport(settings) as transport:
+        report = upload_build(folder, transport, password, level=level, verify=False, log=_say)
+    click.echo(report.text(), err=True)
+
+
+def _listen(value: str) -> tuple[str, int]:
+    host, sep, port = value.rpartition(":")
+    if not sep or not port.isdigit() or not host:
+        raise click.BadParameter(f"expected HOST:PORT, got {value!r}")
+    return host, int(port)
+
+
+@click.command()
+@click.option(
+    "--listen",
+    metavar="HOST:PORT",
+    default=None,
+    help="Serve TCP here (default 127.0.0.1:2112; port 0 picks a free one).",
+)
+@click.option(
+    "--pty", "use_pty", is_flag=True, help="Serve on a pseudo-terminal (prints its path)."
+)
+@click.option("--model", default="LMS151", show_default=True, help="Scanner model to emulate.")
+@click.option(
+    "--state",
+    "state_file",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="JSON file holding the field variables; written only by mEEwriteall.",
+)
+@click.option(
+    "--password",
+    default="client",
+    show_default=True,
+    help="Level 3 password the emulator accepts (level 2: main).",
+)
+@click.option("--dialect", type=click.Choice(["b", "a"]), default="b", show_default=True)
+@click.option(
+    "--fault",
+    "faults",
+    multiple=True,
+    metavar="SPEC",
+    help="Inject a fault (repeatable): drop-after=N, corrupt=N, delay=N:SECONDS, "
+    "wrong-dialect, deny-write=fieldNNN. N counts received frames from 1.",
+)
+def emulate(
+    listen: str | None,
+    use_pty: bool,
+    model: str,
+    state_file: str | None,
+    password: str,
+    dialect: str,
+    faults: tuple[str, ...],
+) -> None:
+    """Run a scanner emulator in the foreground (Ctrl-C stops it).
+
+    It speaks CoLa-B (CoLa-A with --dialect a) over TCP and/or a pseudo-terminal, keeps
+    its field variables in --state (persisted only by mEEwriteall, as the real device),
+    checks the login and validates what is written. Prints one URL per line on stdout
+    (socket://HOST:PORT, the pty's path) for `fieldc upload --port`.
+    """
+    from pathlib import Path
+
+    from fieldc.catalog import MODELS
+    from fieldc.sick.device import EmulatedScanner
+    from fieldc.sick.emulator import Emulator, parse_faults
+
+    if model not in MODELS:
+        raise click.BadParameter(f"unknown model {model!r}; one of {', '.join(MODELS)}")
+    try:
+        fault_cfg, deny = parse_faults(faults)
+    except ValueError as exc:
+        raise click.BadParameter(str(exc), param_hint="--fault") from None
+    scanner = EmulatedScanner(
+        MODELS[model], Path(state_file) if state_file else None, password, deny_write=deny
+    )
+    emu = Emulator(scanner, dialect, fault_cfg, log=lambda m: _say(f"emulate: {m}"))
+    try:
+        if listen is not None or not use_pty:
+            host, port = emu.start_tcp(*_listen(listen or "127.0.0.1:2112"))
+            click.echo(f"socket://{host}:{port}")
+        if use_pty:
+            click.echo(emu.start_pty())
+    except OSError as exc:
+        emu.stop()
+        from fieldc.errors import DeviceError
+
+        raise DeviceError(f"cannot start the emulator: {exc}") from None
+    where = f"state in {state_file}" if state_file else "no --state: nothing persists"
+    _say(f"emulating a {model} ({'CoLa-B' if dialect == 'b' else 'CoLa-A'}), {where}; Ctrl-C stops")
+    try:
+        emu.wait()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        emu.stop()
+    _say("emulator stopped")

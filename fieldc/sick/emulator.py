@@ -1,0 +1,241 @@
+"""The scanner emulator's transports: TCP (loopback by default) and a pseudo-terminal that
+pyserial opens like a serial port, plus fault injection for tests.
+
+Like a real host port it speaks one dialect (CoLa-B by default) and stays silent to frames
+of the other one. Faults are one-shot and count the frames received since the start,
+across connections: drop the connection instead of answering frame N+1, corrupt the
+answer to frame N, delay the answer to frame N, answer in the wrong dialect, refuse writes
+of some variables with sFA 0x0A.
+
+    with Emulator(EmulatedScanner(MODELS["LMS151"])) as emu:
+        host, port = emu.start_tcp()          # socket://127.0.0.1:<port>
+        path = emu.start_pty()                # /dev/pts/N
+"""
+
+from __future__ import annotations
+
+import os
+import select
+import socket
+import socketserver
+import threading
+import time
+import tty
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from fieldc.sick.cola import FrameError, FrameSplitter, Telegram, parse_payload
+from fieldc.sick.device import EmulatedScanner, Session
+
+POLL_S = 0.1  # how often the serving threads look at the stop flag
+
+
+@dataclass(frozen=True)
+class Faults:
+    drop_after: int | None = None  # close the connection on frame drop_after + 1
+    corrupt_answer: int | None = None  # flip the checksum of the answer to frame N
+    delay_answer: tuple[int, float] | None = None  # (frame N, seconds) before its answer
+    wrong_dialect: bool = False  # answer every request in the other dialect
+
+
+def parse_faults(specs: tuple[str, ...] | list[str]) -> tuple[Faults, frozenset[str]]:
+    """Faults from specs like 'drop-after=5', 'corrupt=3', 'delay=4:2.5', 'wrong-dialect',
+    'deny-write=field002'. Returns the Faults and the set of write-denied variables."""
+    kw: dict = {}
+    deny: set[str] = set()
+    for spec in specs:
+        key, _, value = spec.partition("=")
+        try:
+            if key == "drop-after":
+                kw["drop_after"] = int(value)
+            elif key == "corrupt":
+                kw["corrupt_answer"] = int(value)
+            elif key == "delay":
+                n, _, s = value.partition(":")
+                kw["delay_answer"] = (int(n), float(s))
+            elif key == "wrong-dialect" and not value:
+                kw["wrong_dialect"] = True
+            elif key == "deny-write" and value:
+                deny.add(value)
+            else:
+                raise ValueError
+        except ValueError:
+            raise ValueError(
+                f"bad fault {spec!r}: expected drop-after=N, corrupt=N, delay=N:SECONDS, "
+                "wrong-dialect or deny-write=fieldNNN"
+            ) from None
+    return Faults(**kw), frozenset(deny)
+
+
+class Emulator:
+    """Serves an EmulatedScanner over TCP and/or a pty until stop()."""
+
+    def __init__(
+        self,
+        scanner: EmulatedScanner,
+        dialect: str = "b",
+        faults: Faults = Faults(),
+        log: Callable[[str], None] | None = None,
+    ):
+        self.scanner = scanner
+        self.dialect = dialect
+        self.faults = faults
+        self.log = log or (lambda _msg: None)
+        self.frames_received = 0
+        self._spent: set[str] = set()
+        self._count_lock = threading.Lock()
+        self._stop = threading.Event()
+        self._threads: list[threading.Thread] = []
+        self._tcp: socketserver.ThreadingTCPServer | None = None
+        self._pty_fds: tuple[int, int] | None = None
+
+    # --- lifecycle -----------------------------------------------------------------------
+
+    def start_tcp(self, host: str = "127.0.0.1", port: int = 0) -> tuple[str, int]:
+        emulator = self
+
+        class Handler(socketserver.BaseRequestHandler):
+            def handle(self) -> None:
+                emulator._serve_socket(self.request)
+
+        class Server(socketserver.ThreadingTCPServer):
+            allow_reuse_address = True
+            daemon_threads = False  # server_close() joins the handlers (they poll _stop)
+
+        self._tcp = Server((host, port), Handler)
+        thread = threading.Thread(
+            target=self._tcp.serve_forever, kwargs={"poll_interval": POLL_S}, daemon=True
+        )
+        thread.start()
+        self._threads.append(thread)
+        bound = self._tcp.server_address
+        return str(bound[0]), int(bound[1])
+
+    def start_pty(self) -> str:
+        master, slave = os.openpty()
+        tty.setraw(slave)
+        self._pty_fds = (master, slave)
+        thread = threading.Thread(target=self._serve_pty, args=(master,), daemon=True)
+        thread.start()
+        self._threads.append(thread)
+        return os.ttyname(slave)
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._tcp is not None:
+            self._tcp.shutdown()
+            self._tcp.server_close()  # joins the handler threads
+            self._tcp = None
+        for thread in self._threads:
+            thread.join(timeout=5)
+        if self._pty_fds is not None:
+            for fd in self._pty_fds:
+                os.close(fd)
+            self._pty_fds = None
+
+    def __enter__(self) -> Emulator:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+    def wait(self) -> None:
+        """Block until stop() (Ctrl-C in the foreground command)."""
+        while not self._stop.wait(0.5):
+            pass
+
+    # --- serving ---------------------------------------------------------------------------
+
+    def _serve_socket(self, conn: socket.socket) -> None:
+        conn.settimeout(POLL_S)
+        self.log(f"connection from {conn.getpeername()[0]}")
+
+        def read() -> bytes | None:
+            try:
+                return conn.recv(65536) or None
+            except TimeoutError:
+                return b""
+            except OSError:
+                return None
+
+        try:
+            self._serve(read, conn.sendall, can_drop=True)
+        finally:
+            conn.close()
+
+    def _serve_pty(self, master: int) -> None:
+        def read() -> bytes | None:
+            ready, _, _ = select.select([master], [], [], POLL_S)
+            if not ready:
+                return b""
+            try:
+                return os.read(master, 65536)
+            except OSError:
+                return None
+
+        def write(data: bytes) -> None:
+            while data:
+                data = data[os.write(master, data) :]
+
+        # a pty cannot hang up: after a dropped "connection" a fresh session starts
+        while not self._stop.is_set() and self._serve(read, write, can_drop=False) == "dropped":
+            pass
+
+    def _one_shot(self, name: str, frame_no: int, at: int | None) -> bool:
+        if at is None or name in self._spent or frame_no != at:
+            return False
+        self._spent.add(name)
+        return True
+
+    def _serve(self, read: Callable, write: Callable, can_drop: bool) -> str:
+        """Answer frames until the peer closes ("closed"), a drop fault ("dropped") or
+        stop() ("stopped")."""
+        splitter = FrameSplitter(self.dialect)
+        session = Session()
+        f = self.faults
+        while not self._stop.is_set():
+            data = read()
+            if data is None:
+                return "closed"
+            splitter.feed(data)
+            while True:
+                try:
+                    payload = splitter.take()
+                except FrameError:
+                    continue  # not a frame of our dialect: a device stays silent
+                if payload is None:
+                    break
+                try:
+                    request = parse_payload(payload, self.dialect)
+                except FrameError:
+                    continue
+                with self._count_lock:
+                    self.frames_received += 1
+                    n = self.frames_received
+                drop_at = None if f.drop_after is None else f.drop_after + 1
+                if self._one_shot("drop", n, drop_at):
+                    self.log(f"fault: dropping the connection at frame {n} ({request.label})")
+                    if not can_drop:
+                        time.sleep(POLL_S)
+                    return "dropped"
+                out = self.dialect if not f.wrong_dialect else ("a" if self.dialect == "b" else "b")
+                answers = self.scanner.handle(request, session, out)
+                data_out = b"".join(a.frame() for a in answers)
+                if self._one_shot("corrupt", n, f.corrupt_answer):
+                    data_out = _corrupt(data_out, answers[0], out)
+                if f.delay_answer is not None and self._one_shot("delay", n, f.delay_answer[0]):
+                    if self._stop.wait(f.delay_answer[1]):
+                        return "stopped"
+                try:
+                    write(data_out)
+                except OSError:
+                    return "closed"
+        return "stopped"
+
+
+def _corrupt(data: bytes, first: Telegram, dialect: str) -> bytes:
+    """The frames with the first one's checksum (CoLa-B) or first payload byte (CoLa-A) broken."""
+    if dialect == "b":
+        end = 8 + len(first.payload())
+        return data[:end] + bytes([data[end] ^ 0xFF]) + data[end + 1 :]
+    return data[:1] + b"\x02" + data[2:]

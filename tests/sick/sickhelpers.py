@@ -1,0 +1,47 @@
+"""Helpers for the scanner I/O tests: small fields.json documents and build folders."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+
+def make_fields_doc(
+    fields: list[list[int]],
+    model: str = "LMS111",
+    resolution_deg: float = 0.5,
+    start_deg: float = 80.0,
+    machine: str = "tiny",
+) -> dict:
+    """A fields.json document (DESIGN section 7) with the given per-beam distances."""
+    beams = len(fields[0]) if fields else 5
+    return {
+        "format": "fieldc.fields/1",
+        "machine": machine,
+        "scanner": {
+            "model": model,
+            "position": [-0.6, 0.9],
+            "rotation_deg": -90.0,
+            "mirrored": False,
+            "start_deg": start_deg,
+            "resolution_deg": resolution_deg,
+            "beams": beams,
+            "footprint_deg": resolution_deg,
+            "measurement_error_m": 0.06,
+        },
+        "margin_m": 0.2,
+        "fields": [{"index": k, "distances_mm": d} for k, d in enumerate(fields)],
+    }
+
+
+def write_build(folder: Path, doc: dict) -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "fields.json").write_text(json.dumps(doc, indent=1))
+    return folder
+
+
+TINY_FIELDS = [
+    [0, 1200, 1250, 1301, 0, 1400, 0],
+    [900, 950, 1000, 1000, 1000, 999, 0],
+    [0, 0, 0, 3000, 0, 0, 0],
+]

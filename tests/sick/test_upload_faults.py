@@ -1,0 +1,181 @@
+"""Faults during an upload: each ends in a DeviceError (exit 4) with a clear message, the
+emulator's persisted state is byte for byte what it was, and where the device could be
+reached again its fields in memory are the previous ones too.
+
+Frame numbers of an upload to an LMS111 (30 variables, field030 unknown):
+1 login, 2-31 sRN field000-029, 32 sRN field030 (sFA 3), 33-42 sWN field000-009,
+43-52 sRN read-back, 53 mEEwriteall, 54 Run.
+"""
+
+from __future__ import annotations
+
+import pytest
+from sickhelpers import TINY_FIELDS, make_fields_doc, write_build
+
+from fieldc.errors import DeviceError
+from fieldc.sick.emulator import Faults, parse_faults
+from fieldc.sick.login import password_hash
+from fieldc.sick.upload import upload_build
+
+# five fields, so that every variable the faults hit (field000..field004) differs from the
+# new build's (three fields)
+PREVIOUS = [[1500 + 100 * k] * 7 for k in range(4)] + [[0, 0, 2200, 2200, 0, 0, 0]]
+
+
+@pytest.fixture
+def device_with_fields(emulators, connect, tmp_path):
+    """A state file holding an earlier upload: restoring has something to restore."""
+    state = tmp_path / "state.json"
+    _, url = emulators.start(state=state)
+    old = write_build(tmp_path / "old", make_fields_doc(PREVIOUS, machine="old"))
+    upload_build(old, connect(url), "client", verify=False)
+    emulators.stop_all()
+    return state
+
+
+def run_faulty(
+    emulators,
+    connect,
+    tmp_path,
+    state,
+    *,
+    password="client",
+    level=3,
+    timeout_s=2.0,
+    dialect="b",
+    **start,
+):
+    persisted = state.read_bytes()
+    emu, url = emulators.start(state=state, **start)
+    before = emu.scanner.snapshot()
+    build = write_build(tmp_path / "new", make_fields_doc(TINY_FIELDS))
+    with pytest.raises(DeviceError) as info:
+        upload_build(
+            build,
+            connect(url, dialect=dialect, timeout_s=timeout_s),
+            password,
+            level=level,
+            verify=False,
+        )
+    assert info.value.exit_code == 4
+    assert state.read_bytes() == persisted, "the persisted state changed"
+    message = str(info.value)
+    secret = f"{password_hash(password):08x}"
+    assert password not in message and secret not in message.lower()
+    return message, before, emu.scanner.snapshot()
+
+
+def test_connection_dropped_mid_write(emulators, connect, tmp_path, device_with_fields):
+    message, before, after = run_faulty(
+        emulators, connect, tmp_path, device_with_fields, faults=Faults(drop_after=34)
+    )
+    assert "while waiting for the answer to sWN field002" in message
+    assert "wrote the previous field000, field001, field002 back and sent Run" in message
+    assert "the scanner is as it was" in message
+    assert after == before
+
+
+def test_corrupted_answer(emulators, connect, tmp_path, device_with_fields):
+    message, before, after = run_faulty(
+        emulators, connect, tmp_path, device_with_fields, faults=Faults(corrupt_answer=36)
+    )
+    assert "bad answer from socket://127.0.0.1:" in message
+    assert "to sWN field003: bad CoLa-B checksum" in message
+    assert "the scanner is as it was" in message
+    assert after == before
+
+
+def test_wrong_password(emulators, connect, tmp_path, device_with_fields):
+    message, before, after = run_faulty(
+        emulators, connect, tmp_path, device_with_fields, password="not-the-password"
+    )
+    assert message.startswith("login at level 3 (authorized client) refused by socket://")
+    assert "wrong password" in message
+    assert after == before
+
+
+def test_access_denied_part_way(emulators, connect, tmp_path, device_with_fields):
+    message, before, after = run_faulty(
+        emulators, connect, tmp_path, device_with_fields, deny_write=frozenset({"field001"})
+    )
+    assert message.startswith(
+        "sWN field001 refused: sFA 0x0A variable write access denied (not logged in, or "
+        "level too low)"
+    )
+    assert "wrote the previous field000 back and sent Run: the scanner is as it was" in message
+    assert after == before
+
+
+def test_level_too_low(emulators, connect, tmp_path, device_with_fields):
+    message, before, after = run_faulty(
+        emulators, connect, tmp_path, device_with_fields, password="main", level=2
+    )
+    assert message.startswith("sWN field000 refused: sFA 0x0A")
+    assert "nothing had been written; sent Run: the scanner is as it was" in message
+    assert after == before
+
+
+def test_timeout(emulators, connect, tmp_path, device_with_fields):
+    message, before, after = run_faulty(
+        emulators,
+        connect,
+        tmp_path,
+        device_with_fields,
+        timeout_s=0.5,
+        faults=Faults(delay_answer=(35, 1.5)),
+    )
+    assert "no answer from socket://127.0.0.1:" in message
+    assert "within 0.5 s to sWN field002" in message
+    assert "the scanner is as it was" in message
+    assert after == before
+
+
+def test_meewriteall_lost_restores_and_saves_the_previous_fields(
+    emulators, connect, tmp_path, device_with_fields
+):
+    message, before, after = run_faulty(
+        emulators, connect, tmp_path, device_with_fields, faults=Faults(drop_after=52)
+    )
+    assert message.startswith("saving failed: connection to socket://")
+    assert "to sMN mEEwriteall" in message
+    assert "back and saved them and sent Run: the scanner is as it was" in message
+    assert after == before
+
+
+def test_wrong_dialect_answer(emulators, connect, tmp_path, device_with_fields):
+    message, before, after = run_faulty(
+        emulators, connect, tmp_path, device_with_fields, faults=Faults(wrong_dialect=True)
+    )
+    assert "to sMN SetAccessMode: bytes outside a CoLa-B frame" in message
+    assert "looks like a CoLa-A answer" in message and "--dialect a" in message
+    assert after == before
+
+
+def test_client_in_the_wrong_dialect_hears_nothing(
+    emulators, connect, tmp_path, device_with_fields
+):
+    message, before, after = run_faulty(
+        emulators, connect, tmp_path, device_with_fields, timeout_s=0.3, dialect="a"
+    )
+    assert "no answer from socket://127.0.0.1:" in message
+    assert "within 0.3 s to sMN SetAccessMode" in message and "check --dialect" in message
+    assert after == before
+
+
+def test_nothing_listening(tmp_path, connect):
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    build = write_build(tmp_path / "b", make_fields_doc(TINY_FIELDS))
+    with pytest.raises(DeviceError, match=rf"cannot open socket://127.0.0.1:{port}"):
+        upload_build(build, connect(f"socket://127.0.0.1:{port}"), "client", verify=False)
+
+
+def test_parse_faults():
+    faults, deny = parse_faults(["drop-after=5", "delay=4:2.5", "wrong-dialect", "deny-write=f"])
+    assert faults == Faults(drop_after=5, delay_answer=(4, 2.5), wrong_dialect=True)
+    assert deny == {"f"}
+    with pytest.raises(ValueError, match="bad fault 'drop=1'"):
+        parse_faults(["drop=1"])
