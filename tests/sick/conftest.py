@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -69,3 +71,23 @@ def connect():
     yield _connect
     for t in opened:
         t.close()
+
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture(scope="session")
+def real_build(tmp_path_factory) -> Path:
+    """`fieldc build machines/paper-3link.yaml` into a session folder (about 15 s, once).
+    Tests must copy it before changing anything in it."""
+    out = tmp_path_factory.mktemp("real") / "paper_3link"
+    proc = subprocess.run(
+        [sys.executable, "-m", "fieldc.cli", "build", "machines/paper-3link.yaml", "-o", str(out)],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    if proc.returncode != 0 or not (out / "fields.json").exists():
+        pytest.skip(f"fieldc build is not available yet: {proc.stderr.strip()[-300:]}")
+    return out

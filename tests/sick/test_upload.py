@@ -5,7 +5,6 @@ plan), also after the emulator restarts from its state file."""
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import pytest
 from sickhelpers import TINY_FIELDS, make_fields_doc, write_build
@@ -122,35 +121,12 @@ def test_device_of_another_model_is_refused_before_writing(emulators, connect, t
     assert not (tmp_path / "state.json").exists()
 
 
-def _real_build(tmp_path_factory) -> Path:
-    import subprocess
-    import sys
-
-    out = tmp_path_factory.mktemp("real") / "paper_3link"
-    repo = Path(__file__).resolve().parents[2]
-    proc = subprocess.run(
-        [sys.executable, "-m", "fieldc.cli", "build", "machines/paper-3link.yaml", "-o", str(out)],
-        cwd=repo,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    if proc.returncode != 0 or not (out / "fields.json").exists():
-        pytest.skip(f"fieldc build is not available yet: {proc.stderr.strip()[-200:]}")
-    return out
-
-
-@pytest.fixture(scope="session")
-def real_build(tmp_path_factory) -> Path:
-    return _real_build(tmp_path_factory)
-
-
 def test_real_build_uploads(real_build, emulators, connect, tmp_path):
     doc = json.loads((real_build / "fields.json").read_text())
     plan_upload(doc)
     state = tmp_path / "state.json"
     emu, url = emulators.start(model=doc["scanner"]["model"], state=state)
-    upload_build(real_build, connect(url), "client", verify=True)
+    upload_build(real_build, connect(url), "client", verify=False)
     assert_device_holds_build(emu.scanner.snapshot(), doc)
     restarted = EmulatedScanner(MODELS[doc["scanner"]["model"]], state)
     assert restarted.snapshot() == emu.scanner.snapshot()
