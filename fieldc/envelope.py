@@ -76,6 +76,24 @@ def _wrap(a: float) -> float:
     return a - math.pi
 
 
+@nb.njit(cache=True, inline="always")
+def _reach_bound(x, y, v_norm, m, jx, jy, own) -> float:
+    """Displacement bound of the point (x, y) of link m (|v| = v_norm from its joint) over
+    the cell, from the actual distances to the joints at the centre pose.
+
+    Move the joints one at a time, distal first: turning joint j by at most h_j moves the
+    point by at most chord(h_j) * rho_j, where rho_j bounds the distance from joint j to
+    the point while the joints after j take any value of the cell:
+    rho_m = |v|, rho_j = |x - J_j(c)| + sum_{k>j} chord(h_k) rho_k.
+    The bound is sum_j chord(h_j) rho_j; like the chain bound it is convex along a piece.
+    """
+    d = own[m] * v_norm
+    for j in range(m - 1, -1, -1):
+        rho = math.hypot(x - jx[j], y - jy[j]) + d
+        d += own[j] * rho
+    return d
+
+
 @nb.njit(cache=True)
 def _cell_requirements(
     c, h, bounded, link, va, vb, r0, n_joints, lengths, base,
@@ -91,6 +109,7 @@ def _cell_requirements(
     jy = np.empty(n_joints + 1)
     dcum = np.empty(n_joints + 1)  # dcum[m] = D_{m-1}
     chords = np.empty(n_joints)
+    own = np.empty(n_joints)  # chord(h_j) of each joint alone
     jx[0], jy[0] = base[0], base[1]
     acc = 0.0
     hacc = 0.0
@@ -102,6 +121,7 @@ def _cell_requirements(
         jy[m + 1] = jy[m] + lengths[m] * math.sin(acc)
         hacc += h[m]
         chords[m] = _chord(hacc) if bounded else 0.0
+        own[m] = _chord(h[m]) if bounded else 0.0
         dcum[m + 1] = dcum[m] + lengths[m] * chords[m]
     mid = start + 0.5 * (nb_ - 1) * step
     ext_lo = start - 0.5 * step
@@ -118,8 +138,16 @@ def _cell_requirements(
         ay = jy[m] + sn * va[s, 0] + cs * va[s, 1]
         bx = jx[m] + cs * vb[s, 0] - sn * vb[s, 1]
         by = jy[m] + sn * vb[s, 0] + cs * vb[s, 1]
-        ra = r0[s] + dcum[m] + math.hypot(va[s, 0], va[s, 1]) * chords[m]
-        rb = r0[s] + dcum[m] + math.hypot(vb[s, 0], vb[s, 1]) * chords[m]
+        # two valid Lipschitz bounds; one of them for both ends keeps the radius along
+        # the piece below the linear interpolation of its ends (both are convex in t)
+        la = r0[s] + dcum[m] + math.hypot(va[s, 0], va[s, 1]) * chords[m]
+        lb = r0[s] + dcum[m] + math.hypot(vb[s, 0], vb[s, 1]) * chords[m]
+        ra, rb = la, lb
+        if bounded:
+            da_ = _reach_bound(ax, ay, math.hypot(va[s, 0], va[s, 1]), m, jx, jy, own)
+            db_ = _reach_bound(bx, by, math.hypot(vb[s, 0], vb[s, 1]), m, jx, jy, own)
+            if max(da_, db_) < max(la, lb) - r0[s]:
+                ra, rb = r0[s] + da_, r0[s] + db_
         delta_out[s] = max(ra, rb) - r0[s]
         # outer tangent segments (absent when one disk contains the other)
         ex, ey = bx - ax, by - ay
@@ -276,6 +304,30 @@ def _exact_pass(
 
 
 @nb.njit(cache=True, parallel=True)
+def _exact_cells(
+    centres, link, va, vb, r0, lengths, base,
+    px, py, start, step, nb_, rot, mirror, wedge, ub, uc, n_chunks,
+):
+    """Exact requirements of every pose: (n, n_beams) float32 metres, NONE = nothing."""
+    n, n_joints = centres.shape
+    res = np.full((n, nb_), np.float32(NONE))
+    zero = np.zeros(n_joints)
+    for t in nb.prange(n_chunks):
+        buf = np.full(nb_, NONE)
+        who = np.empty(nb_, dtype=np.int64)
+        delta = np.empty(link.shape[0])
+        for k in range(t * n // n_chunks, (t + 1) * n // n_chunks):
+            lo, hi, _, _ = _cell_requirements(
+                centres[k], zero, False, link, va, vb, r0, n_joints, lengths, base,
+                px, py, start, step, nb_, rot, mirror, wedge, ub, uc, buf, who, delta,
+            )
+            for i in range(lo, hi + 1):
+                res[k, i] = buf[i]
+                buf[i] = NONE
+    return res
+
+
+@nb.njit(cache=True, parallel=True)
 def _bounded_pass(
     centres, halves, group, n_groups, lower, tol, accept_all, link, va, vb, r0, lever,
     lengths, base, px, py, start, step, nb_, rot, mirror, wedge, ub, uc, n_chunks,
@@ -380,6 +432,16 @@ class Kernel:
         return _exact_pass(
             c, g, n_groups, p.link, p.va_m, p.vb_m, p.r0_m, self.lengths, self.base,
             *self._geo, _n_chunks(len(c)),
+        )
+
+    def exact_cells(self, centres_deg: np.ndarray) -> np.ndarray:
+        """Exact requirement of each pose on each beam: (n, n_beams) float32 metres,
+        NONE (-1) where the beam sees nothing. Memory n * n_beams * 4 bytes: chunk it."""
+        p = self.pieces
+        c = np.ascontiguousarray(np.radians(centres_deg), dtype=np.float64)
+        return _exact_cells(
+            c, p.link, p.va_m, p.vb_m, p.r0_m, self.lengths, self.base, *self._geo,
+            _n_chunks(len(c)),
         )
 
     def bounded(
