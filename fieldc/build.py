@@ -66,22 +66,10 @@ def grid(state: State, progress: Progress) -> State:
     return dataclasses.replace(state, grid=make_grid(state.machine.arm))
 
 
-def cluster(state: State, progress: Progress) -> State:
-    from fieldc.cluster import kmeans_groups
-
-    m = state.machine
-    count = m.fields.count - (1 if m.outside == "fallback" else 0)
-    with progress.stage("cluster") as advance:
-        group = kmeans_groups(m.arm, state.grid.centres_deg, count, m.clustering.seed)
-        advance(1)
-    return dataclasses.replace(state, group=group, n_groups=int(group.max()) + 1)
-
-
-def envelope(state: State, progress: Progress) -> State:
-    """Exact requirements at the cell centres: the fields' lower bounds; physical checks."""
-    from fieldc.envelope import FOV_OUT, Kernel
+def geometry(state: State, progress: Progress) -> State:
+    """The arm's pieces and the scanner's beams, bound into the envelope kernel."""
+    from fieldc.envelope import Kernel
     from fieldc.geometry import make_beams, make_pieces
-    from fieldc.refine import fov_error
 
     m = state.machine
     kernel = Kernel(
@@ -90,6 +78,26 @@ def envelope(state: State, progress: Progress) -> State:
         np.array([j.link.length_m for j in m.arm.joints]),
         m.arm.base_m,
     )
+    return dataclasses.replace(state, kernel=kernel)
+
+
+def cluster(state: State, progress: Progress) -> State:
+    from fieldc.cluster import group_cells
+
+    m = state.machine
+    count = m.fields.count - (1 if m.outside == "fallback" else 0)
+    with progress.stage("cluster") as advance:
+        group = group_cells(m, state.grid.centres_deg, count, state.kernel, advance)
+    return dataclasses.replace(state, group=group, n_groups=int(group.max()) + 1)
+
+
+def envelope(state: State, progress: Progress) -> State:
+    """Exact requirements at the cell centres: the fields' lower bounds; physical checks."""
+    from fieldc.envelope import FOV_OUT
+    from fieldc.refine import fov_error
+
+    m = state.machine
+    kernel = state.kernel
     centres = state.grid.centres_deg
     with progress.stage("envelope") as advance:
         lower, status, near, _ = kernel.exact(centres, state.group, state.n_groups)
@@ -101,7 +109,7 @@ def envelope(state: State, progress: Progress) -> State:
         )
     k = int(np.argmin(near))
     return dataclasses.replace(
-        state, kernel=kernel, lower_m=lower, near_m=float(near[k]), near_pose=centres[k]
+        state, lower_m=lower, near_m=float(near[k]), near_pose=centres[k]
     )
 
 
@@ -186,8 +194,8 @@ def emit(state: State, progress: Progress) -> State:
     return dataclasses.replace(state, files=files, out_dir=Path(target))
 
 
-STAGES = (load, grid, cluster, envelope, refine, fields, emit)
-PAPER_STAGES = (load, grid, cluster, paper, fields, emit)
+STAGES = (load, grid, geometry, cluster, envelope, refine, fields, emit)
+PAPER_STAGES = (load, grid, geometry, cluster, paper, fields, emit)
 
 
 @dataclass(frozen=True)

@@ -15,6 +15,16 @@ from fieldc.machine import Arm
 METHODS = ("kmeans",)
 
 
+def group_cells(machine, centres_deg: np.ndarray, count: int, kernel, advance=None) -> np.ndarray:
+    """The group (field) of every lookup cell by the machine's clustering method:
+    (n_cells,) int64, groups 0..k-1 all non-empty, k <= count. kernel
+    (fieldc.envelope.Kernel) gives exact per-pose requirements to methods that need them."""
+    group = kmeans_groups(machine.arm, centres_deg, count, machine.clustering.seed)
+    if advance is not None:
+        advance(1)
+    return group
+
+
 def kmeans_groups(arm: Arm, centres_deg: np.ndarray, count: int, seed: int) -> np.ndarray:
     """centres_deg: (n_cells, n_joints) degrees -> group of each cell: (n_cells,) int64,
     every group in [0, k) non-empty, k = min(count, distinct centres of mass)."""
