@@ -4,7 +4,12 @@ It keeps field variables as CoLa-B payloads in memory; `mEEwriteall` writes them
 state file (atomically), as the real device stores parameters permanently only then. It
 checks the login hash per level, validates written structures and answers with the sFA
 codes a device would: unknown variable 3, not logged in 0x0A, truncated 8, too long 7,
-malformed 5, not fitting this device 4. `LFErec` and `LIDinputstate` get minimal records.
+malformed 5, not fitting this device 4. `LFErec` and `LIDinputstate` get minimal records:
+every configured field is free unless a test sets its result (`set_result`). Field-set
+models (TiM781: 16 sets of 3 consecutive variables) take `sWN FieldSetSelectionMethod 1`
+(logged in) and then `sWN ActiveFieldSet <u16 1..16>`. LFErec reports every evaluable
+variable k as field k + 1, on TiM781 too (a real TiM reports only the active set's three
+fields as 1..3; tests that need that, e.g. tests/runtime, layer it on `_record`).
 """
 
 from __future__ import annotations
@@ -34,6 +39,8 @@ from fieldc.sick.values import DecodeError, reader, writer
 
 STATE_FORMAT = "fieldc.emulator/1"
 WRITE_LEVEL = 3  # field variables need the authorized client level (or higher)
+FIELD_SET_SIZE = {"TiM781": 3}  # models that switch field sets of this many variables
+FIELD_SETS = 16
 
 
 @dataclass
@@ -77,6 +84,14 @@ class EmulatedScanner:
         self._lock = threading.Lock()
         self._clock = 0
         self.variables = self._load()
+        self.results: dict[str, int] = {}  # variable -> LFErec result override (2 infringed)
+        self.selection_method = 0  # FieldSetSelectionMethod: 0 inputs, 1 telegram
+        self.active_field_set = 1  # 1-based
+
+    def set_result(self, variable: str, result: int) -> None:
+        """Make LFErec report `result` (0 invalid, 1 free, 2 infringed) for `variable`."""
+        with self._lock:
+            self.results[variable] = result
 
     # --- state ---------------------------------------------------------------------------
 
@@ -171,7 +186,13 @@ class EmulatedScanner:
                 return [answer("sRA", data)]
             if t.name in ("LFErec", "LIDinputstate"):
                 return [answer("sRA", self._record(t.name, dialect))]
+            if t.name in ("ActiveFieldSet", "FieldSetSelectionMethod") and self._sets:
+                if t.name == "ActiveFieldSet":
+                    return [answer("sRA", [("u16", self.active_field_set)])]
+                return [answer("sRA", [("u8", self.selection_method)])]
             return fail(0x03)
+        if t.command == "sWN" and t.name in ("ActiveFieldSet", "FieldSetSelectionMethod"):
+            return self._write_field_set(t, session, dialect)
         if t.command == "sWN":
             return self._write(t, session, dialect)
         if t.command == "sEN":
@@ -188,6 +209,31 @@ class EmulatedScanner:
                 answers.append(Telegram("sSN", "LFErec", self._record("LFErec", dialect), dialect))
             return answers
         return fail(0x0C)
+
+    @property
+    def _sets(self) -> int | None:
+        return FIELD_SET_SIZE.get(self.model.name)
+
+    def _write_field_set(self, t: Telegram, session: Session, dialect: str) -> list[Telegram]:
+        if not self._sets:
+            return [error_telegram(0x03, dialect)]
+        try:
+            r = reader(t.dialect, t.body)
+            value = r.int("u16" if t.name == "ActiveFieldSet" else "u8")
+            r.done()
+        except DecodeError as exc:
+            return [error_telegram(exc.sfa_code, dialect)]
+        if t.name == "FieldSetSelectionMethod":
+            if session.level < WRITE_LEVEL:
+                return [error_telegram(0x0A, dialect)]
+            if value not in (0, 1):
+                return [error_telegram(0x04, dialect)]
+            self.selection_method = value
+        else:
+            if self.selection_method != 1 or not 1 <= value <= FIELD_SETS:
+                return [error_telegram(0x04, dialect)]
+            self.active_field_set = value
+        return [Telegram("sWA", t.name, b"", dialect)]
 
     def _write(self, t: Telegram, session: Session, dialect: str) -> list[Telegram]:
         if t.name not in self.variables:
@@ -240,10 +286,10 @@ class EmulatedScanner:
                 w.int("u8", 0)
             w.int("u16", 0)
             return w.getvalue()
-        decoded = [decode_field(v) for _, v in sorted(self.variables.items())]
-        fields = [f for f in decoded if isinstance(f, FieldVariable)]
+        decoded = [(k, decode_field(v)) for k, v in sorted(self.variables.items())]
+        fields = [(k, f) for k, f in decoded if isinstance(f, FieldVariable)]
         w.int("u16", len(fields))
-        for i, f in enumerate(fields):
+        for i, (name, f) in enumerate(fields):
             w.int("u16", 1)  # version
             w.int("u8", i + 1)  # field index
             w.int("u32", self._clock)  # system counter
@@ -251,7 +297,8 @@ class EmulatedScanner:
             w.f32(f.header.distance_offset_mm)
             w.int("u32", f.header.angle_scale)
             w.int("i32", f.header.angle_offset)
-            w.int("u8", 1 if f.configured else 0)  # 0 invalid, 1 free, 2 infringed
+            result = self.results.get(name, 1) if f.configured else 0
+            w.int("u8", result)  # 0 invalid, 1 free, 2 infringed
             for _ in range(3):
                 w.int("u16", 0)
             w.int("u16", 0)  # time state: no timestamp

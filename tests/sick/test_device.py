@@ -190,3 +190,30 @@ def test_state_file_is_json_with_hex(scanner, tmp_path):
     doc = json.loads((tmp_path / "state.json").read_text())
     assert doc["format"] == "fieldc.emulator/1" and doc["model"] == "LMS111"
     assert bytes.fromhex(doc["variables"]["field010"]) == b"\x00"
+
+
+def test_set_result_shows_in_lferec(scanner):
+    s = logged_in(scanner)
+    ask(scanner, s, Telegram("sWN", "field000", encode_field(FIELD)))
+    scanner.set_result("field000", 2)
+    body = ask(scanner, s, Telegram("sRN", "LFErec")).body
+    r = BinaryReader(body)
+    assert r.int("u16") == 10
+    r.int("u16"), r.int("u8"), r.int("u32"), r.f32(), r.f32(), r.int("u32"), r.int("i32")
+    assert r.int("u8") == 2  # infringed
+
+
+def test_field_set_selection_on_tim781(tmp_path):
+    tim = EmulatedScanner(MODELS["TiM781"])
+    anon = Session()
+    u16 = (3).to_bytes(2, "big")
+    assert sfa(ask(tim, anon, Telegram("sWN", "ActiveFieldSet", u16))) == 0x04  # method inputs
+    assert sfa(ask(tim, anon, Telegram("sWN", "FieldSetSelectionMethod", b"\x01"))) == 0x0A
+    s = logged_in(tim)
+    assert ask(tim, s, Telegram("sWN", "FieldSetSelectionMethod", b"\x01")).command == "sWA"
+    assert ask(tim, anon, Telegram("sWN", "ActiveFieldSet", u16)).command == "sWA"
+    assert ask(tim, anon, Telegram("sRN", "ActiveFieldSet")).body == u16
+    assert sfa(ask(tim, anon, Telegram("sWN", "ActiveFieldSet", (17).to_bytes(2, "big")))) == 4
+    assert sfa(ask(tim, anon, Telegram("sWN", "ActiveFieldSet", b"\x01"))) == 0x08
+    lms = EmulatedScanner(MODELS["LMS111"])
+    assert sfa(ask(lms, anon, Telegram("sWN", "ActiveFieldSet", u16))) == 0x03
