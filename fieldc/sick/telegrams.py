@@ -102,9 +102,10 @@ def plan_upload(fields_doc: dict) -> UploadPlan:
     resolution = model.match_resolution(res_value) if isinstance(res_value, int | float) else None
     if resolution is None:
         raise _problem("scanner.resolution_deg", f"{res_value!r} is not one {model.name} offers")
-    beams, start = scanner.get("beams"), scanner.get("start_deg")
-    if not _is_int(beams) or beams < 1:
-        raise _problem("scanner.beams", f"expected a positive integer, got {beams!r}")
+    beams_value, start = scanner.get("beams"), scanner.get("start_deg")
+    if not isinstance(beams_value, int) or isinstance(beams_value, bool) or beams_value < 1:
+        raise _problem("scanner.beams", f"expected a positive integer, got {beams_value!r}")
+    beams = beams_value
     if not isinstance(start, int | float):
         raise _problem("scanner.start_deg", f"expected a number, got {start!r}")
     exact = (start - model.angle_offset_deg) / float(resolution)

@@ -60,7 +60,7 @@ def load_plan(outdir: Path) -> UploadPlan:
 def check_verified(outdir: Path) -> None:
     """Raise CoverageError (exit 3) unless `fieldc verify` passes on outdir."""
     try:
-        from fieldc.verify import verify_build
+        from fieldc.verify import verify_build  # type: ignore[attr-defined,unused-ignore]
     except ImportError:
         raise CoverageError(
             f"refusing to upload {outdir}: fieldc verify is not available to check it"
@@ -208,14 +208,16 @@ def upload_build(
             if not _same(bodies[name], dev.read(name), dialect):
                 raise DeviceError(f"read-back of {name} differs from what was written")
         say(f"read back {len(writes)} field variables: identical")
-    except DeviceError as exc:
-        raise DeviceError(f"{exc}\n{_restore(dev, device, touched, exc, backup)}") from None
+    except (DeviceError, KeyboardInterrupt) as exc:
+        cause = _cause(exc)
+        raise DeviceError(f"{cause}\n{_restore(dev, device, touched, cause, backup)}") from None
 
     try:
         dev.method("mEEwriteall")
-    except DeviceError as exc:
-        outcome = _restore(dev, device, touched, exc, backup, save=True)
-        raise DeviceError(f"saving failed: {exc}\n{outcome}") from None
+    except (DeviceError, KeyboardInterrupt) as exc:
+        cause = _cause(exc)
+        outcome = _restore(dev, device, touched, cause, backup, save=True)
+        raise DeviceError(f"saving failed: {cause}\n{outcome}") from None
     say("saved permanently (mEEwriteall)")
     try:
         dev.method("Run")
@@ -226,6 +228,13 @@ def upload_build(
         ) from None
     written = tuple((name, var.describe()) for name, var in writes)
     return UploadReport(url, plan.machine, backup, written)
+
+
+def _cause(exc: BaseException) -> DeviceError:
+    """A Ctrl-C in the middle of a request leaves the connection out of step: reconnect."""
+    if isinstance(exc, DeviceError):
+        return exc
+    return LinkError("interrupted (Ctrl-C)")
 
 
 def _restore(

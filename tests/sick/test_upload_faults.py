@@ -179,3 +179,29 @@ def test_parse_faults():
     assert deny == {"f"}
     with pytest.raises(ValueError, match="bad fault 'drop=1'"):
         parse_faults(["drop=1"])
+
+
+def test_ctrl_c_mid_write_restores(emulators, connect, tmp_path, device_with_fields):
+    """A KeyboardInterrupt while the 35th request (sWN field002) is in flight."""
+    persisted = device_with_fields.read_bytes()
+    emu, url = emulators.start(state=device_with_fields)
+    before = emu.scanner.snapshot()
+    transport = connect(url)
+    calls = {"n": 0}
+    real_request = transport.request
+
+    def request(telegram, answer, timeout_s=None):
+        calls["n"] += 1
+        if calls["n"] == 35:
+            transport._ser.write(telegram.frame())  # sent, then the user presses Ctrl-C
+            raise KeyboardInterrupt
+        return real_request(telegram, answer, timeout_s)
+
+    transport.request = request
+    build = write_build(tmp_path / "new", make_fields_doc(TINY_FIELDS))
+    with pytest.raises(DeviceError) as info:
+        upload_build(build, transport, "client", verify=False)
+    assert str(info.value).startswith("interrupted (Ctrl-C)\nwrote the previous field000, field001")
+    assert "the scanner is as it was" in str(info.value)
+    assert emu.scanner.snapshot() == before
+    assert device_with_fields.read_bytes() == persisted
