@@ -6,6 +6,8 @@ import os
 
 import click
 
+from fieldc.catalog import MODELS
+
 EXIT_HELP = """\b
 Exit codes:
   0  ok
@@ -119,12 +121,12 @@ def _listen(value: str) -> tuple[str, int]:
     "--listen",
     metavar="HOST:PORT",
     default=None,
-    help="Serve TCP here (default 127.0.0.1:2112; port 0 picks a free one).",
+    help="Serve TCP here; port 0 picks a free one. [default: 127.0.0.1:2112, none with only --pty]",
 )
 @click.option(
     "--pty", "use_pty", is_flag=True, help="Serve on a pseudo-terminal (prints its path)."
 )
-@click.option("--model", default="LMS151", show_default=True, help="Scanner model to emulate.")
+@click.option("--model", type=click.Choice(sorted(MODELS)), default="LMS151", show_default=True)
 @click.option(
     "--state",
     "state_file",
@@ -165,12 +167,9 @@ def emulate(
     """
     from pathlib import Path
 
-    from fieldc.catalog import MODELS
     from fieldc.sick.device import EmulatedScanner
     from fieldc.sick.emulator import Emulator, parse_faults
 
-    if model not in MODELS:
-        raise click.BadParameter(f"unknown model {model!r}; one of {', '.join(MODELS)}")
     try:
         fault_cfg, deny = parse_faults(faults)
     except ValueError as exc:
@@ -191,7 +190,7 @@ def emulate(
 
         raise DeviceError(f"cannot start the emulator: {exc}") from None
     where = f"state in {state_file}" if state_file else "no --state: nothing persists"
-    _say(f"emulating a {model} ({'CoLa-B' if dialect == 'b' else 'CoLa-A'}), {where}; Ctrl-C stops")
+    _say(f"emulating {model} ({'CoLa-B' if dialect == 'b' else 'CoLa-A'}), {where}; Ctrl-C stops")
     try:
         emu.wait()
     except KeyboardInterrupt:

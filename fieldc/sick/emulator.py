@@ -148,6 +148,7 @@ class Emulator:
 
     def _serve_socket(self, conn: socket.socket) -> None:
         conn.settimeout(POLL_S)
+        conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)  # answers are small
         self.log(f"connection from {conn.getpeername()[0]}")
 
         def read() -> bytes | None:

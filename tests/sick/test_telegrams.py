@@ -13,7 +13,7 @@ import os
 from pathlib import Path
 
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from sickhelpers import TINY_FIELDS, make_fields_doc
 
@@ -60,6 +60,8 @@ def test_segmented_fields_from_fields_json():
 
 @settings(max_examples=40, deadline=None)
 @given(st.lists(st.integers(0, 131070), min_size=1, max_size=30))
+@example([0, 1])  # the span starts at the first beam with a distance
+@example([131069, 131070, 3])  # odd mm round up to the 2-mm raw unit, at the u16 limit
 def test_lms511_stops_round_up_never_down(distances):
     """LMS511: 2 mm per raw unit. Brute force: the smallest raw whose mm covers the field."""
     doc = make_fields_doc([distances], model="LMS511", resolution_deg=0.25, start_deg=10.0)
@@ -71,7 +73,7 @@ def test_lms511_stops_round_up_never_down(distances):
         mm = distances[i]
         assert stop * 2.0 >= mm  # covers
         assert stop == 0 or (stop - 1) * 2.0 < mm  # and is the smallest that does
-    assert var.segmented[0].angle_index == round((10.0 + 5.0) / 0.25)
+    assert var.segmented[0].angle_index == round((10.0 + 5.0) / 0.25) + nz[0]
     assert var.header.distance_scale == 2.0 and var.header.angle_scale == 2500
 
 
