@@ -3,9 +3,10 @@ anything else `serial.serial_for_url` takes (socket://HOST:2112).
 
 A request writes one frame and reads frames until its answer: the 8-byte CoLa-B header,
 then exactly length + 1 bytes, under one overall deadline. Event frames (sSN) in between
-are skipped. Every failure is a DeviceError: `LinkError` when the connection can no longer
-be trusted (timeout, bad checksum, closed, wrong dialect, out-of-sync answer: reopen before
-going on), `RefusedError` when the device answered sFA (the connection is fine).
+and answers to other requests (late answers after a timeout on a serial line, which a
+reopen does not cut off) are skipped. Every failure is a DeviceError: `LinkError` when the
+connection can no longer be trusted (timeout, bad checksum, closed, wrong dialect: reopen
+before going on), `RefusedError` when the device answered sFA (the connection is fine).
 """
 
 from __future__ import annotations
@@ -13,11 +14,13 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 from fieldc.errors import DeviceError
 from fieldc.sick.cola import DIALECT_NAMES, FrameError, FrameSplitter, Telegram, parse_payload
 
 DEFAULT_TIMEOUT_S = 30.0  # the device can be silent for up to 30 s after some changes
+ANSWERS = ("sRA", "sWA", "sAN", "sEA", "sSN")  # answer and event telegrams
 
 
 class LinkError(DeviceError):
@@ -49,7 +52,7 @@ class Transport:
     def __init__(self, settings: PortSettings, opener: Callable | None = None):
         self.settings = settings
         self._opener = opener
-        self._ser = None
+        self._ser: Any = None  # a pyserial port once open
         self._splitter = FrameSplitter(settings.dialect)
         self._answered = False  # has anything answered on this connection yet?
 
@@ -77,6 +80,10 @@ class Transport:
             raise LinkError(f"cannot open {s.url}: {exc}") from None
         self._splitter = FrameSplitter(s.dialect)
         self._answered = False
+        try:
+            self._ser.reset_input_buffer()  # whatever a previous connection left unread
+        except (serial.SerialException, OSError, AttributeError):
+            pass
 
     def close(self) -> None:
         ser, self._ser = self._ser, None
@@ -113,17 +120,16 @@ class Transport:
         deadline = time.monotonic() + timeout
         while True:
             reply = self._read_telegram(deadline, telegram, timeout)
-            if reply.command == "sSN":
-                continue  # an event we subscribed to earlier: not the answer
             self._answered = True
             if reply.command == "sFA":
-                raise RefusedError(
-                    f"{telegram.label} refused: {reply.label}", reply.error_code or 0
-                )
-            if reply.command != answer or reply.name != telegram.name:
+                code = reply.error_code or 0
+                raise RefusedError(f"{telegram.label} refused: {reply.label}", code)
+            if reply.command in ANSWERS and (reply.command, reply.name) != (answer, telegram.name):
+                continue  # an event, or a late answer to an earlier request
+            if reply.command != answer:
                 self.close()
                 raise LinkError(
-                    f"unexpected answer {reply.label} from {self.url} to {telegram.label}"
+                    f"unexpected telegram {reply.label} from {self.url} to {telegram.label}"
                 )
             return reply
 

@@ -205,3 +205,20 @@ def test_ctrl_c_mid_write_restores(emulators, connect, tmp_path, device_with_fie
     assert "the scanner is as it was" in str(info.value)
     assert emu.scanner.snapshot() == before
     assert device_with_fields.read_bytes() == persisted
+
+
+def test_timeout_on_a_pty_with_a_late_answer(emulators, connect, tmp_path, device_with_fields):
+    """A serial line cannot be cut off: the late answer to sWN field002 arrives while the
+    restore logs in again, and must be skipped, not taken for the login's answer."""
+    message, before, after = run_faulty(
+        emulators,
+        connect,
+        tmp_path,
+        device_with_fields,
+        timeout_s=0.5,
+        pty=True,
+        faults=Faults(delay_answer=(35, 0.8)),
+    )
+    assert "within 0.5 s to sWN field002" in message
+    assert "wrote the previous field000, field001, field002 back and sent Run" in message
+    assert after == before
