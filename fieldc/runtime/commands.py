@@ -98,12 +98,15 @@ def export_c(outdir: str, out_dir: str | None) -> None:
     help="CoLa-B or CoLa-A (the port's EIHstCola setting).",
 )
 @click.option(
-    "--baud", "baudrate", type=int, default=115200, show_default=True, help="Serial only."
+    "--baud", "baudrate", type=int, default=115200, show_default=True, help="Serial baud rate."
 )
+@click.option("--bytesize", type=click.Choice(["5", "6", "7", "8"]), default="8", show_default=True)
+@click.option("--parity", type=click.Choice(list("NEOMS")), default="N", show_default=True)
+@click.option("--stopbits", type=click.Choice(["1", "1.5", "2"]), default="1", show_default=True)
 @click.option(
     "--timeout",
     "timeout_s",
-    type=float,
+    type=click.FloatRange(min=0.1),
     default=5.0,
     show_default=True,
     help="Seconds to wait for each answer.",
@@ -112,7 +115,15 @@ def export_c(outdir: str, out_dir: str | None) -> None:
     "--allow-unproved", is_flag=True, help="Monitor a build that is not proved (testing)."
 )
 def monitor(
-    outdir: str, url: str, dialect: str, baudrate: int, timeout_s: float, allow_unproved: bool
+    outdir: str,
+    url: str,
+    dialect: str,
+    baudrate: int,
+    bytesize: str,
+    parity: str,
+    stopbits: str,
+    timeout_s: float,
+    allow_unproved: bool,
 ) -> None:
     """Read joint angles from stdin, one pose per line (degrees, separated by spaces or
     commas), and print for each pose one JSON line: the field the build OUTDIR selects and
@@ -128,7 +139,15 @@ def monitor(
     from fieldc.sick.transport import PortSettings, Transport
 
     rt = load(outdir, require_proved=not allow_unproved)
-    settings = PortSettings(url=url, baudrate=baudrate, timeout_s=timeout_s, dialect=dialect)
+    settings = PortSettings(
+        url=url,
+        baudrate=baudrate,
+        bytesize=int(bytesize),
+        parity=parity,
+        stopbits=float(stopbits) if stopbits == "1.5" else int(stopbits),
+        timeout_s=timeout_s,
+        dialect=dialect,
+    )
     with Transport(settings) as transport:
         bad = run_monitor(rt, sys.stdin, ScannerLink(transport), _emit_json)
     if bad:

@@ -221,3 +221,26 @@ def test_monitor_without_a_scanner_exits_4(small_folder):
     result = monitor(small_folder, port, ["0 -60 0"])
     assert result.exit_code == 4
     assert "fieldc: error:" in result.stderr
+
+
+def test_monitor_over_a_serial_port(tmp_path):
+    """The same, through a pseudo-terminal that pyserial opens like a serial port."""
+    folder = write_folder(tmp_path / "lms", model="LMS111", n_fields=4, selection="inputs")
+    rt = load(folder)
+    poses = poses_by_field(rt, 4)
+    scanner = InfringedScanner(MODELS["LMS111"], infringed={2})
+    configure(scanner, folder)
+    with Emulator(scanner) as emu:
+        path = emu.start_pty()
+        result = CliRunner().invoke(
+            main,
+            ["monitor", str(folder), "--port", path, "--timeout", "5"],
+            input="".join(" ".join(map(str, p)) + "\n" for p in poses.values()),
+            catch_exceptions=False,
+        )
+    assert result.exit_code == 0, result.output
+    out = records(result)
+    assert [(r["field"], r["state"]) for r in out] == [
+        (k, "infringed" if k == 2 else "free") for k in poses
+    ]
+    assert all(r["activation"]["inputs"] == [r["field"] & 1, r["field"] >> 1] for r in out)
