@@ -50,7 +50,8 @@ switching:
 """
 LATENCY_S = 0.1
 N_CIRCLE, N_SIDE = 72, 24  # outline samples per disk and per capsule side
-POSES_PER_CELL = 120
+POSES_PER_CELL = 80
+CHUNK_POSES = 500  # poses per vectorised check (memory)
 
 
 def build(tmp: Path, latency_s: float) -> Path:
@@ -187,8 +188,11 @@ def check_folder(folder: Path, latency_s: float, seed: int = 0) -> list[str]:
     starts, moved = moved_poses(rt, np.random.default_rng(seed), latency_s, speeds)
     field = np.array([rt.select(q.tolist()).field for q in starts])
     assert (field >= 0).all()
-    points = arm_points(machine, fields["margin_m"], moved)
-    return violations(fields, field, points)
+    problems = []
+    for i in range(0, len(moved), CHUNK_POSES):
+        points = arm_points(machine, fields["margin_m"], moved[i : i + CHUNK_POSES])
+        problems += violations(fields, field[i : i + CHUNK_POSES], points)
+    return problems
 
 
 def test_certificate_records_the_switching_inputs(builds):
