@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import signal
 
 import click
 
@@ -178,6 +179,7 @@ def emulate(
         MODELS[model], Path(state_file) if state_file else None, password, deny_write=deny
     )
     emu = Emulator(scanner, dialect, fault_cfg, log=lambda m: _say(f"emulate: {m}"))
+    signal.signal(signal.SIGTERM, lambda *_: emu.interrupt())  # before the URLs are out
     try:
         if listen is not None or not use_pty:
             host, port = emu.start_tcp(*_listen(listen or "127.0.0.1:2112"))

@@ -139,6 +139,10 @@ class Emulator:
     def __exit__(self, *exc: object) -> None:
         self.stop()
 
+    def interrupt(self) -> None:
+        """Make wait() return (safe from a signal handler); stop() still has to run."""
+        self._stop.set()
+
     def wait(self) -> None:
         """Block until stop() (Ctrl-C in the foreground command)."""
         while not self._stop.wait(0.5):

@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from sickhelpers import TINY_FIELDS, make_fields_doc, write_build
+from sickhelpers import REPO, TINY_FIELDS, make_fields_doc, write_build
 
 from fieldc.catalog import MODELS
 from fieldc.sick.device import EmulatedScanner
@@ -71,9 +71,6 @@ def connect():
     yield _connect
     for t in opened:
         t.close()
-
-
-REPO = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="session")

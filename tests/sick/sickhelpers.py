@@ -45,3 +45,17 @@ TINY_FIELDS = [
     [900, 950, 1000, 1000, 1000, 999, 0],
     [0, 0, 0, 3000, 0, 0, 0],
 ]
+
+
+REPO = Path(__file__).resolve().parents[2]
+VECTORS = Path("/work/shared/vectors")  # recorded telegrams (read-only)
+
+
+def load_vectors(name: str) -> list[tuple[str, str, bytes]]:
+    rows = []
+    for line in (VECTORS / name).read_text().splitlines():
+        if line.startswith("#") or not line.strip():
+            continue
+        variable, answer, hexdata = line.split()
+        rows.append((variable, answer, bytes.fromhex(hexdata)))
+    return rows

@@ -15,7 +15,7 @@ import time
 
 import pytest
 from click.testing import CliRunner
-from conftest import REPO
+from sickhelpers import REPO
 
 from fieldc.catalog import MODELS
 from fieldc.cli import main
@@ -155,8 +155,8 @@ def _start_emulate(args: list[str]) -> tuple[subprocess.Popen, list[str]]:
     return proc, lines
 
 
-def _stop(proc: subprocess.Popen) -> tuple[int, str]:
-    proc.send_signal(signal.SIGINT)
+def _stop(proc: subprocess.Popen, sig: int = signal.SIGINT) -> tuple[int, str]:
+    proc.send_signal(sig)
     try:
         _, err = proc.communicate(timeout=15)
     except subprocess.TimeoutExpired:
@@ -208,9 +208,15 @@ def test_real_build_through_the_cli(needs_verify, real_build, tmp_path):
             timeout=300,
         )
     finally:
-        _stop(proc)
+        _stop(proc, signal.SIGTERM)
     assert done.returncode == 0, done.stderr
     assert len(list((folder / "backups").iterdir())) == 1
     stored = EmulatedScanner(MODELS[model], state).snapshot()
     n = len(json.loads((folder / "fields.json").read_text())["fields"])
     assert all(decode_field(stored[f"field{k:03d}"]).configured for k in range(n))
+
+
+def test_emulate_stops_on_sigterm(tmp_path):
+    proc, (url,) = _start_emulate(["--listen", "127.0.0.1:0"])
+    code, err = _stop(proc, signal.SIGTERM)
+    assert code == 0 and "emulator stopped" in err

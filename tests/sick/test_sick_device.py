@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 
 import pytest
+from sickhelpers import load_vectors
 
 from fieldc.catalog import MODELS
 from fieldc.errors import InputError
@@ -51,8 +52,6 @@ def scanner(tmp_path):
 
 
 def test_factory_state_matches_the_recordings(scanner):
-    from test_vectors import load_vectors
-
     recorded = {v: d for v, a, d in load_vectors("lms111-fields.txt") if a == "sRA"}
     factory = factory_variables(MODELS["LMS111"])
     for name in [f"field{i:03d}" for i in range(1, 30)]:

@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
+from sickhelpers import load_vectors
 
 from fieldc.sick.cola import FrameSplitter, Telegram, error_telegram, parse_payload, sfa_text
 from fieldc.sick.fieldvar import (
@@ -19,18 +18,7 @@ from fieldc.sick.fieldvar import (
 )
 from fieldc.sick.login import login_telegram
 
-VECTORS = Path("/work/shared/vectors")
 LMS_HEADER = FieldHeader(1.0, 0.0, 5000, -450000)
-
-
-def load_vectors(name: str) -> list[tuple[str, str, bytes]]:
-    rows = []
-    for line in (VECTORS / name).read_text().splitlines():
-        if line.startswith("#") or not line.strip():
-            continue
-        variable, answer, hexdata = line.split()
-        rows.append((variable, answer, bytes.fromhex(hexdata)))
-    return rows
 
 
 ALL = [(f, *row) for f in ("lms1xx-fields.txt", "lms111-fields.txt") for row in load_vectors(f)]
