@@ -1,5 +1,6 @@
-"""The monitor against fieldc.sick's emulator (TCP), with an injected infringement; the
-LFErec decoder against a record captured from a real TiM781S."""
+"""The monitor against fieldc.sick's emulator (TCP and pty), with an injected
+infringement (EmulatedScanner.set_result); the LFErec decoder against a record captured
+from a real TiM781S."""
 
 from __future__ import annotations
 
@@ -14,7 +15,6 @@ from fieldc.catalog import MODELS
 from fieldc.cli import main
 from fieldc.runtime import load
 from fieldc.runtime.monitor import decode_lferec
-from fieldc.sick.cola import Telegram
 from fieldc.sick.device import EmulatedScanner
 from fieldc.sick.emulator import Emulator
 from fieldc.sick.fieldvar import encode_field
@@ -71,51 +71,18 @@ def test_decode_both_dialects_roundtrip():
         assert decode_lferec(encode_lferec(results, dialect), dialect) == results
 
 
-class InfringedScanner(EmulatedScanner):
-    """fieldc.sick's emulated scanner with an injected infringement: LFErec reports the
-    field variables in `infringed` (0-based variable indices) as 2 when they are free."""
-
-    def __init__(self, model, infringed: set[int]):
-        super().__init__(model)
-        self.infringed = infringed
-
-    def variable_results(self, dialect: str) -> dict[int, int]:
-        """0-based variable index -> result, as the emulator reports them (plus injection)."""
-        numbered = decode_lferec(super()._record("LFErec", dialect), dialect)
-        return {n - 1: 2 if r == 1 and n - 1 in self.infringed else r for n, r in numbered.items()}
+class TimScanner(EmulatedScanner):
+    """fieldc.sick's emulated TiM781 (it takes FieldSetSelectionMethod and ActiveFieldSet
+    and reports every variable k as LFErec field k + 1), reporting only the active set's
+    three fields as 1..3 as a real TiM does (set s = variables 3(s-1) .. 3(s-1)+2)."""
 
     def _record(self, name: str, dialect: str) -> bytes:
+        record = super()._record(name, dialect)
         if name != "LFErec":
-            return super()._record(name, dialect)
-        by_var = self.variable_results(dialect)
-        return encode_lferec({v + 1: r for v, r in by_var.items()}, dialect)
-
-
-class FieldSetScanner(InfringedScanner):
-    """A TiM7xx: takes `sWN ActiveFieldSet <u16>` (1-based) and reports the active set's
-    three fields as LFErec fields 1..3 (set s = variables 3(s-1) .. 3(s-1)+2)."""
-
-    def __init__(self, model, infringed: set[int]):
-        super().__init__(model, infringed)
-        self.active_set = 1
-        self.switches: list[int] = []
-
-    def handle(self, request, session, dialect):
-        if request.command == "sWN" and request.name == "ActiveFieldSet":
-            r = reader(request.dialect, request.body)
-            value = r.int("u16")
-            r.done()
-            self.active_set = value
-            self.switches.append(value)
-            return [Telegram("sWA", "ActiveFieldSet", b"", dialect)]
-        return super().handle(request, session, dialect)
-
-    def _record(self, name: str, dialect: str) -> bytes:
-        if name != "LFErec":
-            return super()._record(name, dialect)
-        by_var = self.variable_results(dialect)
-        first = 3 * (self.active_set - 1)
-        return encode_lferec({i + 1: by_var[first + i] for i in range(3)}, dialect)
+            return record
+        by_variable = {n - 1: r for n, r in decode_lferec(record, dialect).items()}
+        first = 3 * (self.active_field_set - 1)
+        return encode_lferec({i + 1: by_variable[first + i] for i in range(3)}, dialect)
 
 
 def configure(scanner: EmulatedScanner, folder) -> None:
@@ -157,8 +124,9 @@ def test_monitor_host_mode_reports_the_injected_infringement(tmp_path, dialect):
     poses = poses_by_field(rt, 6)
     assert len(poses) == 6
     infringed_field = 4
-    scanner = InfringedScanner(MODELS["LMS151"], infringed={infringed_field})
+    scanner = EmulatedScanner(MODELS["LMS151"])
     configure(scanner, folder)
+    scanner.set_result("field004", 2)  # the injected infringement
     with Emulator(scanner, dialect=dialect) as emu:
         _, port = emu.start_tcp()
         lines = ["# field per pose", *(" ".join(map(str, p)) for p in poses.values())]
@@ -181,7 +149,7 @@ def test_monitor_unconfigured_field_is_invalid_not_free(tmp_path):
     folder = write_folder(tmp_path / "lms", model="LMS151", n_fields=3)
     rt = load(folder)
     pose = next(iter(poses_by_field(rt, 1).values()))
-    scanner = InfringedScanner(MODELS["LMS151"], infringed=set())  # nothing uploaded
+    scanner = EmulatedScanner(MODELS["LMS151"])  # nothing uploaded
     with Emulator(scanner) as emu:
         _, port = emu.start_tcp()
         result = monitor(folder, port, [" ".join(map(str, pose))])
@@ -197,11 +165,26 @@ def test_monitor_telegram_mode_switches_field_sets(tmp_path):
     rt = load(folder)
     poses = poses_by_field(rt, 9)
     infringed_field = 7  # variable field007: set 3, LFErec field 2
-    scanner = FieldSetScanner(MODELS["TiM781"], infringed={infringed_field})
+    scanner = TimScanner(MODELS["TiM781"])
     configure(scanner, folder)
+    scanner.set_result("field007", 2)
+    lines = [" ".join(map(str, p)) for p in poses.values()]
     with Emulator(scanner) as emu:
         _, port = emu.start_tcp()
-        result = monitor(folder, port, [" ".join(map(str, p)) for p in poses.values()])
+        refused = monitor(folder, port, lines)
+        scanner.selection_method = 1  # the one-time SOPAS ET setting: sets by telegram
+        switches = []
+        original = scanner.handle
+
+        def spy(request, session, dialect):
+            if request.command == "sWN" and request.name == "ActiveFieldSet":
+                switches.append(reader(request.dialect, request.body).int("u16"))
+            return original(request, session, dialect)
+
+        scanner.handle = spy
+        result = monitor(folder, port, lines)
+    assert refused.exit_code == 4
+    assert "set FieldSetSelectionMethod to telegram once in SOPAS ET" in refused.stderr
     assert result.exit_code == 0, result.output
     out = records(result)
     assert [r["field"] for r in out] == list(poses)
@@ -211,7 +194,7 @@ def test_monitor_telegram_mode_switches_field_sets(tmp_path):
         assert r["state"] == ("infringed" if k == infringed_field else "free")
     # switched only when the set changed
     sets = [k // 3 + 1 for k in poses]
-    assert scanner.switches == [s for i, s in enumerate(sets) if i == 0 or sets[i - 1] != s]
+    assert switches == [s for i, s in enumerate(sets) if i == 0 or sets[i - 1] != s]
 
 
 def test_monitor_without_a_scanner_exits_4(small_folder):
@@ -228,8 +211,9 @@ def test_monitor_over_a_serial_port(tmp_path):
     folder = write_folder(tmp_path / "lms", model="LMS111", n_fields=4, selection="inputs")
     rt = load(folder)
     poses = poses_by_field(rt, 4)
-    scanner = InfringedScanner(MODELS["LMS111"], infringed={2})
+    scanner = EmulatedScanner(MODELS["LMS111"])
     configure(scanner, folder)
+    scanner.set_result("field002", 2)
     with Emulator(scanner) as emu:
         path = emu.start_pty()
         result = CliRunner().invoke(
