@@ -105,5 +105,9 @@ main.add_command(export_c)
 main.add_command(monitor)
 
 
+from fieldc.verify.commands import verify  # noqa: E402
+
+main.add_command(verify)
+
 if __name__ == "__main__":  # pragma: no cover
     main()

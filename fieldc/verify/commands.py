@@ -1,0 +1,61 @@
+"""The `fieldc verify` command: options in, one call, the result out."""
+
+from __future__ import annotations
+
+import click
+
+VERIFY_EPILOG = """\b
+Checks, in order:
+  integrity      the files match the certificate's hashes and machine.yaml,
+                 fields and distances within the model's limits, lookup complete
+  proof          every cell's swept arm lies inside its field (shapely, own
+                 subdivision; exact at sub-cell centres)
+  falsification  random continuous poses and every cell corner, exact geometry
+  tightness      mean field area / mean exact hull area (DESIGN section 8)
+Writes OUTDIR/verify.json.
+
+\b
+Exit codes:
+  0  every check holds
+  1  the folder cannot be read
+  2  usage error
+  3  a check failed or the proof is incomplete (the message says which and where)
+"""
+
+
+@click.command(epilog=VERIFY_EPILOG)
+@click.argument("outdir", type=click.Path(file_okay=False))
+@click.option(
+    "--samples",
+    "-n",
+    type=click.IntRange(min=0),
+    default=10000,
+    show_default=True,
+    help="Random continuous poses to falsify with (besides every cell corner).",
+)
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the random poses.")
+@click.option("--json", "as_json", is_flag=True, help="Print the result as JSON on stdout.")
+@click.option("--quiet", "-q", is_flag=True, help="No summary or progress on stderr.")
+def verify(outdir: str, samples: int, seed: int, as_json: bool, quiet: bool) -> None:
+    """Re-check the build in OUTDIR by a route independent of the build's own: integrity,
+    a proof with shapely, falsification by exact sampling, and tightness."""
+    from pathlib import Path
+
+    from fieldc.cli import emit_json
+    from fieldc.errors import CoverageError
+    from fieldc.progress import Progress
+    from fieldc.verify import verify_build
+
+    result = verify_build(
+        Path(outdir), samples=samples, seed=seed, progress=Progress(enabled=not quiet)
+    )
+    if as_json:
+        emit_json(result.as_dict())
+    if not quiet:
+        click.echo(result.text(), err=True)
+    if not result.ok:
+        failed = [k for k, v in result.checks.items() if v not in ("ok",)]
+        raise CoverageError(
+            f"{outdir}: verification failed ({', '.join(failed) or 'certificate'}): "
+            + (result.problems[0] if result.problems else "see above")
+        )

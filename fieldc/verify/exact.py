@@ -1,0 +1,234 @@
+"""Exact coverage of single poses: how far the dilated arm reaches on every beam.
+
+verify's own evaluator (numba), for the falsification sample, the centres of sub-cells
+the proof cannot place, and the tightness measure. At a fixed pose every piece is a
+capsule: the points within r of a segment AB. For a beam's footprint W (the plane angles
+within half a resolution of the beam, or its ray alone) the largest distance from the
+scanner P of the capsule within W is attained either where one of W's bounding rays
+leaves the capsule, or at the far point of an end disk (|A - P| + r, in A's direction)
+when that direction lies in W: the capsule is convex, |x - P| is convex, so its maxima
+over the capsule are extreme points, and on an end circle the distance only peaks in
+the centre's direction. Every candidate is a point of the capsule, so the largest is the
+exact maximum.
+
+A pose is covered by a field F when, for every beam i the arm touches, requirement_i +
+measurement error <= F_i (0 = no field: any arm point on that beam is uncovered), and no
+arm point lies outside the field of view (a scanner inside a piece sees it everywhere).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from fieldc.verify.arm import Beams
+
+NOTHING = -1.0  # requirement of a beam that sees no part of the arm
+INSIDE = 1.0e9  # fov overshoot (beam units) when the scanner lies inside a piece
+
+
+@nb.njit(cache=True, inline="always")
+def _far(px, py, dx, dy, ax, ay, bx, by, r) -> float:
+    """Farthest t >= 0 with P + t d within r of segment AB; NOTHING if the ray misses."""
+    best = NOTHING
+    for cx, cy in ((ax, ay), (bx, by)):
+        wx, wy = cx - px, cy - py
+        b = dx * wx + dy * wy
+        disc = b * b - (wx * wx + wy * wy - r * r)
+        if disc >= 0.0:
+            t = b + math.sqrt(disc)
+            if t >= 0.0 and t > best:
+                best = t
+    ex, ey = bx - ax, by - ay
+    length = math.hypot(ex, ey)
+    if length > 0.0:
+        ex, ey = ex / length, ey / length
+        nx, ny = -ey, ex
+        dn = dx * nx + dy * ny
+        if dn != 0.0:
+            s0 = (px - ax) * nx + (py - ay) * ny
+            for side in (-r, r):
+                t = (side - s0) / dn
+                if t >= 0.0:
+                    along = (px + t * dx - ax) * ex + (py + t * dy - ay) * ey
+                    if 0.0 <= along <= length and t > best:
+                        best = t
+    return best
+
+
+@nb.njit(cache=True)
+def _units(px, py, x, y, rot_deg, mirror, start_deg, res_deg, centre_deg) -> float:
+    plane = math.degrees(math.atan2(y - py, x - px))
+    device = mirror * (plane - rot_deg)
+    device = (device - centre_deg + 180.0) % 360.0 - 180.0 + centre_deg
+    return (device - start_deg) / res_deg
+
+
+@nb.njit(cache=True)
+def _pose_into(req, seg, radius, px, py, geo, wedge) -> tuple:
+    """Fill req (n_beams,) with this pose's requirements (max with what is there).
+
+    seg: (S, 4) piece ends ax ay bx by in the plane; geo: rot, mirror, start, res, centre
+    (degrees), fov_lo, fov_hi (beam units). Returns (fov overshoot in beam units, lowest
+    and highest beam touched)."""
+    rot, mirror, start, res, centre, fov_lo, fov_hi = (
+        geo[0],
+        geo[1],
+        geo[2],
+        geo[3],
+        geo[4],
+        geo[5],
+        geo[6],
+    )
+    n = req.shape[0]
+    over = 0.0
+    touched_lo, touched_hi = n, -1
+    for s in range(seg.shape[0]):
+        ax, ay, bx, by, r = seg[s, 0], seg[s, 1], seg[s, 2], seg[s, 3], radius[s]
+        # scanner inside the piece?
+        ex, ey = bx - ax, by - ay
+        ll = ex * ex + ey * ey
+        t = 0.0 if ll == 0.0 else min(1.0, max(0.0, ((px - ax) * ex + (py - ay) * ey) / ll))
+        if math.hypot(ax + t * ex - px, ay + t * ey - py) <= r:
+            over = INSIDE
+            continue
+        da = math.hypot(ax - px, ay - py)
+        db = math.hypot(bx - px, by - py)
+        ua = _units(px, py, ax, ay, rot, mirror, start, res, centre)
+        cross = (ax - px) * (by - py) - (ay - py) * (bx - px)
+        dot = (ax - px) * (bx - px) + (ay - py) * (by - py)
+        ub = ua + mirror * math.degrees(math.atan2(cross, dot)) / res
+        ca = math.degrees(math.asin(min(1.0, r / da))) / res if da > 0.0 else 180.0 / res
+        cb = math.degrees(math.asin(min(1.0, r / db))) / res if db > 0.0 else 180.0 / res
+        lo = min(ua - ca, ub - cb)
+        hi = max(ua + ca, ub + cb)
+        over = max(over, fov_lo - lo, hi - fov_hi)
+        if wedge:
+            k0 = max(0, math.ceil(lo + 0.5))
+            k1 = min(n, math.floor(hi + 0.5))
+            for k in range(k0, k1 + 1):  # ray k bounds beams k - 1 and k
+                ang = math.radians(rot + mirror * (start + (k - 0.5) * res))
+                far = _far(px, py, math.cos(ang), math.sin(ang), ax, ay, bx, by, r)
+                if far >= 0.0:
+                    if k - 1 >= 0 and far > req[k - 1]:
+                        req[k - 1] = far
+                    if k < n and far > req[k]:
+                        req[k] = far
+            for u, d in ((ua, da), (ub, db)):
+                for i in range(max(0, math.ceil(u - 0.5)), min(n - 1, math.floor(u + 0.5)) + 1):
+                    if d + r > req[i]:
+                        req[i] = d + r
+            i0, i1 = max(0, math.ceil(lo - 0.5)), min(n - 1, math.floor(hi + 0.5))
+        else:
+            i0, i1 = max(0, math.ceil(lo)), min(n - 1, math.floor(hi))
+            for i in range(i0, i1 + 1):
+                ang = math.radians(rot + mirror * (start + i * res))
+                far = _far(px, py, math.cos(ang), math.sin(ang), ax, ay, bx, by, r)
+                if far > req[i]:
+                    req[i] = far
+        touched_lo = min(touched_lo, i0)
+        touched_hi = max(touched_hi, i1)
+    return over, touched_lo, touched_hi
+
+
+@nb.njit(cache=True, parallel=True)
+def _excess(segs, radius, px, py, geo, wedge, error_m, fields_m, field_of_pose, n_chunks):
+    n_poses = segs.shape[0]
+    n = fields_m.shape[1]
+    excess = np.full(n_poses, -np.inf)
+    beam = np.full(n_poses, -1, dtype=np.int64)
+    over = np.zeros(n_poses)
+    per = (n_poses + n_chunks - 1) // n_chunks
+    for c in nb.prange(n_chunks):
+        req = np.full(n, NOTHING)
+        for q in range(c * per, min(n_poses, (c + 1) * per)):
+            o, lo, hi = _pose_into(req, segs[q], radius, px, py, geo, wedge)
+            over[q] = o
+            f = field_of_pose[q]
+            for i in range(lo, hi + 1):
+                if req[i] >= 0.0:
+                    e = req[i] + error_m - fields_m[f, i]
+                    if e > excess[q]:
+                        excess[q] = e
+                        beam[q] = i
+                req[i] = NOTHING
+    return excess, beam, over
+
+
+@nb.njit(cache=True, parallel=True)
+def _requirements(segs, radius, px, py, geo, wedge, n_beams):
+    n_poses = segs.shape[0]
+    req = np.full((n_poses, n_beams), NOTHING)
+    over = np.zeros(n_poses)
+    for q in nb.prange(n_poses):
+        o, lo, hi = _pose_into(req[q], segs[q], radius, px, py, geo, wedge)
+        over[q] = o
+    return req, over
+
+
+def _geo(beams: Beams) -> np.ndarray:
+    lo, hi = beams.fov_units
+    return np.array(
+        [
+            beams.rotation_deg,
+            beams.mirror,
+            beams.start_deg,
+            beams.resolution_deg,
+            beams.centre_device_deg,
+            lo,
+            hi,
+        ],
+        dtype=np.float64,
+    )
+
+
+def pose_excess_m(
+    segments_m: np.ndarray,
+    radius_m: np.ndarray,
+    beams: Beams,
+    error_m: float,
+    fields_m: np.ndarray,
+    field_of_pose: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """How far each pose's arm reaches beyond its field.
+
+    segments_m: (n, S, 4) piece ends (ax, ay, bx, by) in the plane, metres; radius_m: (S,);
+    fields_m: (n_fields, n_beams) field distances, metres (0 = no field);
+    field_of_pose: (n,) int.
+    Returns excess_m (n,): max over touched beams of requirement + error - field (-inf
+    when the arm touches no beam), beam (n,) int where it is largest (-1: none), and
+    fov_units (n,): how far (beam units) the arm reaches outside the field of view, 0 if
+    not at all, INSIDE if the scanner lies inside the arm.
+    """
+    segs = np.ascontiguousarray(segments_m, dtype=np.float64)
+    n_chunks = max(1, min(len(segs), 4 * nb.get_num_threads()))
+    return _excess(
+        segs,
+        np.ascontiguousarray(radius_m, dtype=np.float64),
+        float(beams.position_m[0]),
+        float(beams.position_m[1]),
+        _geo(beams),
+        bool(beams.wedge),
+        float(error_m),
+        np.ascontiguousarray(fields_m, dtype=np.float64),
+        np.ascontiguousarray(field_of_pose, dtype=np.int64),
+        n_chunks,
+    )
+
+
+def pose_requirements_m(
+    segments_m: np.ndarray, radius_m: np.ndarray, beams: Beams
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per-beam requirements (largest |x - P| in the footprint, no error): (n, n_beams)
+    metres, NOTHING where the arm is not seen; and the fov overshoot (n,) as above."""
+    return _requirements(
+        np.ascontiguousarray(segments_m, dtype=np.float64),
+        np.ascontiguousarray(radius_m, dtype=np.float64),
+        float(beams.position_m[0]),
+        float(beams.position_m[1]),
+        _geo(beams),
+        bool(beams.wedge),
+        int(beams.n),
+    )

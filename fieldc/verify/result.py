@@ -1,0 +1,95 @@
+"""What `fieldc verify` found: the verdict, per-check status, and the evidence."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+CHECKS = ("integrity", "proof", "falsification", "tightness")
+
+
+@dataclass(frozen=True)
+class VerifyResult:
+    """ok: every check holds and the certificate claims coverage (a paper-method build
+    never passes). checks: per check "ok" | "failed" | "not proved" | "skipped" (tightness
+    is a measure: "ok" once measured). problems: one line per finding, each starting with
+    the check's name and naming the place. min_slack_mm: per field, the smallest radial
+    slack the proof found (None: not checked or no cells). tightness: DESIGN section 8
+    (nan when not measured)."""
+
+    outdir: str
+    ok: bool
+    method: str
+    checks: dict[str, str]
+    problems: list[str]
+    min_slack_mm: list[float | None]
+    counterexamples: list[dict]
+    tightness: float
+    details: dict = field(default_factory=dict)
+    warnings: list[str] = field(default_factory=list)
+
+    def as_dict(self) -> dict:
+        return {
+            "format": "fieldc.verify/1",
+            "outdir": self.outdir,
+            "ok": self.ok,
+            "method": self.method,
+            "checks": dict(self.checks),
+            "problems": list(self.problems),
+            "min_slack_mm": list(self.min_slack_mm),
+            "counterexamples": list(self.counterexamples),
+            "tightness": None if math.isnan(self.tightness) else round(self.tightness, 6),
+            "details": self.details,
+            "warnings": list(self.warnings),
+        }
+
+    def text(self) -> str:
+        verdict = "verified" if self.ok else "NOT verified"
+        lines = [f"fieldc verify {self.outdir}: {verdict} (method {self.method})"]
+        d = self.details
+        notes = {
+            "integrity": "hashes, formats, limits, lookup",
+            "proof": _proof_note(d.get("proof")),
+            "falsification": _falsify_note(d.get("falsification")),
+            "tightness": (
+                f"{self.tightness:.3f} (mean field area / mean exact hull area)"
+                if not math.isnan(self.tightness)
+                else ""
+            ),
+        }
+        for name in CHECKS:
+            status = self.checks.get(name, "skipped")
+            if name == "tightness" and status == "ok":
+                status = "measured"
+            lines.append(f"  {name:<14} {status:<11} {notes[name]}".rstrip())
+        if any(s is not None for s in self.min_slack_mm):
+            shown = " ".join("-" if s is None else f"{s:g}" for s in self.min_slack_mm)
+            lines.append(f"  min slack per field (mm): {shown}")
+        for p in self.problems:
+            lines.append(f"  {p}")
+        for w in self.warnings:
+            lines.append(f"  warning: {w}")
+        return "\n".join(lines)
+
+
+def _proof_note(p: dict | None) -> str:
+    if not p:
+        return ""
+    shapes = p.get("shapes", {})
+    total = shapes.get("shapes", 0)
+    share = (
+        f"; shapely placed {100.0 * shapes.get('shapely', 0) / total:.1f} % of {total} shapes"
+        if total
+        else ""
+    )
+    return f"{p['cells']} cells, {p['sub_cells']} sub-cells{share}"
+
+
+def _falsify_note(f: dict | None) -> str:
+    if not f:
+        return ""
+    t, u = f["tested"], f["uncovered"]
+    return (
+        f"{u['random']} of {t['random']} random poses and {u['corners']} of {t['corners']} "
+        "cell corners uncovered"
+    )

@@ -1,0 +1,171 @@
+"""verify_build: the four checks in order, the verdict, and OUTDIR/verify.json.
+
+    1. integrity      fieldc.verify.integrity
+    2. proof          fieldc.verify.proof       (shapely, own subdivision)
+    3. falsification  fieldc.verify.falsify     (random poses, cell corners, exact)
+    4. tightness      fieldc.verify.tightness   (DESIGN section 8, informative)
+
+The falsification runs before the proof (it is cheap) so that a field it already refutes
+is not subdivided further by the proof.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from fieldc.progress import QUIET, Progress
+from fieldc.verify.falsify import falsify
+from fieldc.verify.folder import read_folder
+from fieldc.verify.integrity import check_integrity
+from fieldc.verify.proof import prove
+from fieldc.verify.result import VerifyResult
+from fieldc.verify.setup import make_setup
+from fieldc.verify.tightness import tightness
+
+SHOWN = 5  # counterexamples / undecided cells named in problems, per check
+
+
+def verify_build(
+    outdir: Path, samples: int = 10000, seed: int = 0, progress: Progress | None = None
+) -> VerifyResult:
+    progress = progress or QUIET
+    outdir = Path(outdir)
+    started = time.monotonic()
+    folder = read_folder(outdir)
+    problems, build = check_integrity(folder)
+    checks = {"integrity": "failed" if problems else "ok"}
+    method = build.method if build else str((folder.certificate or {}).get("method", "?"))
+    details: dict = {"seconds": {}}
+    slack: list[float | None] = []
+    cex: list[dict] = []
+    tight = math.nan
+    if build is None:
+        checks.update(proof="skipped", falsification="skipped", tightness="skipped")
+        problems.append("proof: skipped: the build's files could not be read as a whole")
+    else:
+        setup = make_setup(build)
+        t0 = time.monotonic()
+        rng = np.random.default_rng(seed)
+        with progress.stage("falsify") as advance:
+            fal = falsify(setup, samples, rng, advance)
+        details["seconds"]["falsification"] = round(time.monotonic() - t0, 3)
+        details["falsification"] = {
+            "tested": fal.tested,
+            "uncovered": fal.uncovered,
+            "worst_excess_mm": fal.worst_excess_mm,
+            "uncovered_fields": list(fal.uncovered_fields),
+        }
+        t0 = time.monotonic()
+        with progress.stage("proof", 1.0) as advance:
+            pr = prove(setup, refuted=set(fal.uncovered_fields), advance=advance)
+        details["seconds"]["proof"] = round(time.monotonic() - t0, 3)
+        details["proof"] = {
+            "status": pr.status,
+            "cells": pr.cells,
+            "sub_cells": pr.sub_cells,
+            "proved_sub_cells": pr.proved_sub_cells,
+            "counterexamples": pr.n_counterexamples,
+            "not_proved": pr.n_not_proved,
+            "not_proved_cells": list(pr.not_proved),
+            "shapes": pr.shapes,
+        }
+        t0 = time.monotonic()
+        tight = tightness(setup, _same_sample(setup, samples, seed))
+        details["seconds"]["tightness"] = round(time.monotonic() - t0, 3)
+        checks["proof"] = pr.status
+        checks["falsification"] = "ok" if fal.ok else "failed"
+        checks["tightness"] = "ok" if not math.isnan(tight) else "skipped"
+        slack = list(pr.min_slack_mm)
+        cex = list(fal.counterexamples) + list(pr.counterexamples)
+        problems += _proof_problems(pr)
+        problems += _falsify_problems(fal)
+    details["seconds"]["total"] = round(time.monotonic() - started, 3)
+    ok = not problems and all(v in ("ok",) for v in checks.values())
+    result = VerifyResult(
+        outdir=str(outdir),
+        ok=ok,
+        method=method,
+        checks=checks,
+        problems=problems,
+        min_slack_mm=slack,
+        counterexamples=cex,
+        tightness=tight,
+        details=details,
+        warnings=[],
+    )
+    warning = _write_report(outdir, result)
+    if warning:
+        result.warnings.append(warning)
+    return result
+
+
+def _same_sample(setup, samples: int, seed: int) -> np.ndarray:
+    """The falsification's random poses again (same generator, same order)."""
+    from fieldc.verify.falsify import random_poses
+
+    return random_poses(setup, samples, np.random.default_rng(seed))
+
+
+def _proof_problems(pr) -> list[str]:
+    out = list(pr.problems)
+    for c in pr.counterexamples[:SHOWN]:
+        out.append(f"proof: counterexample at {c['pose']} (field {c['field']}): {c['what']}")
+    if pr.n_counterexamples > SHOWN:
+        out.append(
+            f"proof: ... {pr.n_counterexamples} sub-cells in all whose centre is not covered"
+        )
+    for u in pr.not_proved[:SHOWN]:
+        out.append(f"proof: not proved: field {u['field']} over {u['where']}: {u['why']}")
+    if pr.n_not_proved > SHOWN:
+        out.append(f"proof: ... {pr.n_not_proved} sub-cells not proved in all")
+    return out
+
+
+def _falsify_problems(fal) -> list[str]:
+    out = []
+    for kind in ("random", "corners"):
+        if fal.uncovered[kind]:
+            what = "random poses" if kind == "random" else "cell corners"
+            out.append(
+                f"falsification: {fal.uncovered[kind]} of {fal.tested[kind]} {what} not "
+                f"covered; worst excess {fal.worst_excess_mm[kind]} mm"
+            )
+    shown = 0
+    for c in fal.counterexamples:
+        if shown >= SHOWN:
+            break
+        out.append(
+            f"falsification: {c['check']} pose {c['pose']} (field {c['field']}): {c['what']}"
+        )
+        shown += 1
+    return out
+
+
+def _write_report(outdir: Path, result: VerifyResult) -> str | None:
+    """OUTDIR/verify.json, atomically; a warning (not an error) if the folder is read-only."""
+    data = (json.dumps(result.as_dict(), indent=2, allow_nan=False, default=_plain) + "\n").encode()
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".verify-", suffix=".json", dir=outdir)
+        try:
+            with os.fdopen(fd, "wb") as fh:
+                fh.write(data)
+            os.replace(tmp, outdir / "verify.json")
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+    except OSError as exc:
+        return f"{outdir / 'verify.json'} not written: {exc.strerror or exc}"
+    return None
+
+
+def _plain(x):
+    if isinstance(x, np.generic):
+        return x.item()
+    raise TypeError(f"not JSON: {type(x).__name__}")
