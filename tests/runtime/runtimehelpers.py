@@ -1,5 +1,6 @@
 """Hand-written build folders for the runtime tests: lookup.json, fields.json and a
-certificate.json with the right sha256s, in the formats of DESIGN section 7."""
+certificate.json with the right sha256s, in the formats of DESIGN section 7. (Helpers;
+the fixtures are in conftest.py.)"""
 
 from __future__ import annotations
 
@@ -8,7 +9,6 @@ import json
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 # joints as (name, min_deg, max_deg, step_deg): cells = ceil((max - min) / step)
 SMALL_JOINTS = (
@@ -110,8 +110,3 @@ def rewrite(folder: Path, name: str, edit) -> None:
     cert = json.loads(cert_path.read_text())
     cert["hashes"][name] = sha256(data)
     cert_path.write_text(json.dumps(cert))
-
-
-@pytest.fixture
-def small_folder(tmp_path: Path) -> Path:
-    return write_folder(tmp_path / "small")

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import pytest
-from conftest import write_folder
+from runtimehelpers import write_folder
 
 from fieldc.catalog import MODELS
 from fieldc.errors import InputError

@@ -6,7 +6,7 @@ import json
 
 import pytest
 from click.testing import CliRunner
-from conftest import write_folder
+from runtimehelpers import write_folder
 
 from fieldc.cli import main
 from fieldc.runtime import load

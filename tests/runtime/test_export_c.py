@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import write_folder
+from runtimehelpers import write_folder
 
 from fieldc.errors import InputError
 from fieldc.runtime import load

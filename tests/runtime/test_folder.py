@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 
 import pytest
-from conftest import rewrite, write_folder
+from runtimehelpers import rewrite, write_folder
 
 from fieldc.errors import CoverageError, InputError
 from fieldc.runtime import load

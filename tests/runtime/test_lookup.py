@@ -8,9 +8,9 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
-from conftest import SMALL_JOINTS, cell_count, write_folder
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
+from runtimehelpers import SMALL_JOINTS, cell_count, write_folder
 
 from fieldc.errors import InputError
 from fieldc.runtime import load

@@ -9,7 +9,7 @@ import socket
 
 import pytest
 from click.testing import CliRunner
-from conftest import write_folder
+from runtimehelpers import write_folder
 
 from fieldc.catalog import MODELS
 from fieldc.cli import main
