@@ -109,5 +109,10 @@ from fieldc.verify.commands import verify  # noqa: E402
 
 main.add_command(verify)
 
+
+from fieldc.report.commands import report  # noqa: E402
+
+main.add_command(report)
+
 if __name__ == "__main__":  # pragma: no cover
     main()

@@ -1,0 +1,103 @@
+"""Reading a build folder for the report: machine.yaml, fields.json, lookup.json,
+certificate.json, and verify.json when `fieldc verify` has written one.
+
+Anything missing or unreadable is bad input (InputError, exit 1) with the file and, for
+JSON, the line and column; the report is never drawn from a half-read folder.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+from fieldc.errors import InputError, Problem
+from fieldc.machine import Machine
+
+REQUIRED = ("machine.yaml", "fields.json", "lookup.json", "certificate.json")
+VERIFY = "verify.json"
+FORMATS = {
+    "fields.json": ("fieldc.fields/", ("scanner", "fields", "margin_m")),
+    "lookup.json": ("fieldc.lookup/", ("joints", "field_of_cell")),
+    "certificate.json": ("fieldc.certificate/", ()),
+}
+
+
+@dataclass(frozen=True)
+class BuildDocs:
+    """A build folder's documents. raw: the bytes of every file read, by name."""
+
+    machine: Machine
+    fields: dict
+    lookup: dict
+    certificate: dict
+    verify: dict | None
+    raw: dict[str, bytes]
+
+
+def read_build(outdir: Path) -> BuildDocs:
+    from fieldc.machine import load_machine
+
+    outdir = Path(outdir)
+    if not outdir.is_dir():
+        what = "no such folder" if not outdir.exists() else "not a folder"
+        raise InputError(f"{outdir}: {what} (expected the output of fieldc build)")
+    missing = [n for n in REQUIRED if not (outdir / n).is_file()]
+    if missing:
+        raise InputError(
+            f"{outdir}: not a complete fieldc build: missing {', '.join(missing)} "
+            f"(a build writes {', '.join(REQUIRED)})"
+        )
+    names = list(REQUIRED) + ([VERIFY] if (outdir / VERIFY).is_file() else [])
+    raw = {}
+    for name in names:
+        try:
+            raw[name] = (outdir / name).read_bytes()
+        except OSError as exc:
+            raise InputError(f"{outdir / name}: cannot be read: {exc.strerror or exc}") from None
+    docs = {name: _json(outdir / name, raw[name]) for name in names if name.endswith(".json")}
+    for name, (prefix, keys) in FORMATS.items():
+        _check_format(outdir / name, docs[name], prefix, keys)
+    verify = docs.get(VERIFY)
+    if verify is not None and "ok" not in verify:
+        raise InputError(
+            f"{outdir / VERIFY}: not a result of fieldc verify (no 'ok'): run fieldc verify "
+            f"{outdir} again, or delete {VERIFY}"
+        )
+    return BuildDocs(
+        machine=load_machine(outdir / "machine.yaml"),
+        fields=docs["fields.json"],
+        lookup=docs["lookup.json"],
+        certificate=docs["certificate.json"],
+        verify=verify,
+        raw=raw,
+    )
+
+
+def _json(path: Path, data: bytes) -> dict:
+    try:
+        doc = json.loads(data.decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        raise InputError(
+            Problem(str(path), None, None, "", f"not UTF-8 (byte {exc.start})")
+        ) from None
+    except json.JSONDecodeError as exc:
+        raise InputError(
+            Problem(str(path), exc.lineno, exc.colno, "", f"not valid JSON: {exc.msg}")
+        ) from None
+    if not isinstance(doc, dict):
+        raise InputError(
+            Problem(str(path), None, None, "", f"expected a JSON object, got {type(doc).__name__}")
+        )
+    return doc
+
+
+def _check_format(path: Path, doc: dict, prefix: str, keys: tuple[str, ...]) -> None:
+    fmt = doc.get("format")
+    if not isinstance(fmt, str) or not fmt.startswith(prefix):
+        raise InputError(
+            Problem(str(path), None, None, "format", f"expected {prefix}1, got {fmt!r}")
+        )
+    absent = [k for k in keys if k not in doc]
+    if absent:
+        raise InputError(Problem(str(path), None, None, absent[0], "missing"))
