@@ -108,9 +108,7 @@ def envelope(state: State, progress: Progress) -> State:
             centres[out], status[out], lambda p: describe_pose(m, p), f"{m.source_path}: "
         )
     k = int(np.argmin(near))
-    return dataclasses.replace(
-        state, lower_m=lower, near_m=float(near[k]), near_pose=centres[k]
-    )
+    return dataclasses.replace(state, lower_m=lower, near_m=float(near[k]), near_pose=centres[k])
 
 
 def refine(state: State, progress: Progress) -> State:
@@ -142,9 +140,7 @@ def paper(state: State, progress: Progress) -> State:
     from fieldc.paper import paper_requirements
 
     with progress.stage("paper rays") as advance:
-        req = paper_requirements(
-            state.machine, state.grid.centres_deg, state.group, state.n_groups
-        )
+        req = paper_requirements(state.machine, state.grid.centres_deg, state.group, state.n_groups)
         advance(1)
     req = np.where(req > 0, req, -1.0)
     return dataclasses.replace(state, requirements_m=req, lower_m=req)
@@ -179,9 +175,7 @@ def fields(state: State, progress: Progress) -> State:
             f"{describe_pose(m, state.near_pose)}), closer than the {m.scanner.model.name}'s "
             f"minimum range of {rmin:g} m: objects there may not be measured reliably"
         )
-    return dataclasses.replace(
-        state, distances_mm=mm, fallback=fallback, warnings=tuple(warnings)
-    )
+    return dataclasses.replace(state, distances_mm=mm, fallback=fallback, warnings=tuple(warnings))
 
 
 def emit(state: State, progress: Progress) -> State:

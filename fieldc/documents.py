@@ -41,9 +41,9 @@ def fields_doc(state) -> dict:
             "start_deg": float(sc.fov_deg[0]),
             "resolution_deg": float(sc.resolution_deg),
             "beams": int(sc.beams),
-            "footprint_deg": 0.0 if paper or m.fields.footprint == "ray" else float(
-                sc.resolution_deg
-            ),
+            "footprint_deg": 0.0
+            if paper or m.fields.footprint == "ray"
+            else float(sc.resolution_deg),
             "measurement_error_m": 0.0 if paper else float(m.fields.measurement_error_m),
         },
         "margin_m": float(m.fields.margin_m),

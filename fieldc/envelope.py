@@ -20,6 +20,7 @@ import numba as nb
 import numpy as np
 
 from fieldc.geometry import Beams, Pieces
+from fieldc.sweep import hull_contains, hull_ray_far, scratch_size, zonotope_hull
 
 NONE = -1.0  # requirement of a beam that sees nothing
 
@@ -94,22 +95,82 @@ def _reach_bound(x, y, v_norm, m, jx, jy, own) -> float:
     return d
 
 
+@nb.njit(cache=True, inline="always")
+def _device_span(alpha0, lo, hi, rot, mirror, mid):
+    """Plane-angle span [alpha0 + lo, alpha0 + hi] as device angles near mid."""
+    if mirror > 0.0:
+        dlo = alpha0 + lo - rot
+        dhi = alpha0 + hi - rot
+    else:
+        dlo = rot - (alpha0 + hi)
+        dhi = rot - (alpha0 + lo)
+    shift = _wrap(0.5 * (dlo + dhi) - mid) - (0.5 * (dlo + dhi) - mid)
+    return dlo + shift, dhi + shift
+
+
+@nb.njit(cache=True, inline="always")
+def _device_angle(x, y, px, py, rot, mirror, mid):
+    a = (math.atan2(y - py, x - px) - rot) * mirror
+    return a + _wrap(a - mid) - (a - mid)
+
+
+@nb.njit(cache=True, inline="always")
+def _beam_range(dlo, dhi, start, step, nb_, wedge):
+    """Beams whose footprint may meet the device-angle span (one extra each side)."""
+    if wedge:
+        i0 = int(math.ceil((dlo - start) / step - 0.5)) - 1
+        i1 = int(math.floor((dhi - start) / step + 0.5)) + 1
+    else:
+        i0 = int(math.ceil((dlo - start) / step)) - 1
+        i1 = int(math.floor((dhi - start) / step)) + 1
+    return max(i0, 0), min(i1, nb_ - 1)
+
+
 @nb.njit(cache=True)
 def _cell_requirements(
-    c, h, bounded, link, va, vb, r0, n_joints, lengths, base,
-    px, py, start, step, nb_, rot, mirror, wedge, ub, uc, buf, who, delta_out,
+    c,
+    h,
+    bounded,
+    link,
+    va,
+    vb,
+    r0,
+    n_joints,
+    lengths,
+    base,
+    px,
+    py,
+    start,
+    step,
+    nb_,
+    rot,
+    mirror,
+    wedge,
+    ub,
+    uc,
+    buf,
+    who,
+    work,
+    sc,
+    cand,
 ):
     """Requirements of one cell into buf (n_beams,), NONE where nothing; who[i] = piece
-    that set buf[i]. Returns (lo, hi, status, near): the beam range written (buf outside
-    it is untouched and must already be NONE), status bits, and the nearest distance from
-    P to any piece (exact geometry when not bounded)."""
-    # forward kinematics at the centre and the Lipschitz radii per joint
-    phi = np.empty(n_joints)
-    jx = np.empty(n_joints + 1)
-    jy = np.empty(n_joints + 1)
-    dcum = np.empty(n_joints + 1)  # dcum[m] = D_{m-1}
-    chords = np.empty(n_joints)
-    own = np.empty(n_joints)  # chord(h_j) of each joint alone
+    that set buf[i]. work: (n_pieces, n_joints) out, each joint's share of each piece's
+    bound; sc: (9, k) scratch (see _scratch); cand: (n_beams,) scratch, all NONE on entry and exit.
+    Returns (lo, hi, status, near): the beam range written (buf outside it is untouched
+    and must already be NONE), status bits, and the nearest distance from P to any
+    piece (exact geometry when not bounded).
+
+    Not bounded: the pieces at the pose c, exactly. Bounded: every pose of the box
+    c +- h; per piece and beam the smaller of two valid bounds: the tapered capsule of
+    DESIGN section 5 (with the tighter of two Lipschitz radii) and the first-order hull
+    of fieldc.sweep."""
+    phi = sc[5, :n_joints]
+    jx = sc[6, : n_joints + 1]
+    jy = sc[6, n_joints + 1 : 2 * n_joints + 2]
+    dcum = sc[5, n_joints : 2 * n_joints + 1]  # dcum[m] = D_{m-1}
+    chords = sc[5, 2 * n_joints + 1 : 3 * n_joints + 1]
+    own = sc[5, 3 * n_joints + 1 : 4 * n_joints + 1]  # chord(h_j) of each joint alone
     jx[0], jy[0] = base[0], base[1]
     acc = 0.0
     hacc = 0.0
@@ -131,6 +192,8 @@ def _cell_requirements(
     status = 0
     near = np.inf
     tx = np.empty(8)
+    hx = sc[7]
+    hy = sc[8]
     for s in range(link.shape[0]):
         m = link[s]
         cs, sn = math.cos(phi[m]), math.sin(phi[m])
@@ -138,17 +201,23 @@ def _cell_requirements(
         ay = jy[m] + sn * va[s, 0] + cs * va[s, 1]
         bx = jx[m] + cs * vb[s, 0] - sn * vb[s, 1]
         by = jy[m] + sn * vb[s, 0] + cs * vb[s, 1]
-        # two valid Lipschitz bounds; one of them for both ends keeps the radius along
-        # the piece below the linear interpolation of its ends (both are convex in t)
-        la = r0[s] + dcum[m] + math.hypot(va[s, 0], va[s, 1]) * chords[m]
-        lb = r0[s] + dcum[m] + math.hypot(vb[s, 0], vb[s, 1]) * chords[m]
-        ra, rb = la, lb
+        na = math.hypot(va[s, 0], va[s, 1])
+        nb2 = math.hypot(vb[s, 0], vb[s, 1])
+        # -- bound 1: tapered capsule; two valid Lipschitz radii, one of them for both
+        # ends keeps the radius along the piece below the interpolation of its ends
+        ra = r0[s] + dcum[m] + na * chords[m]
+        rb = r0[s] + dcum[m] + nb2 * chords[m]
         if bounded:
-            da_ = _reach_bound(ax, ay, math.hypot(va[s, 0], va[s, 1]), m, jx, jy, own)
-            db_ = _reach_bound(bx, by, math.hypot(vb[s, 0], vb[s, 1]), m, jx, jy, own)
-            if max(da_, db_) < max(la, lb) - r0[s]:
+            da_ = _reach_bound(ax, ay, na, m, jx, jy, own)
+            db_ = _reach_bound(bx, by, nb2, m, jx, jy, own)
+            if max(da_, db_) < max(ra, rb) - r0[s]:
                 ra, rb = r0[s] + da_, r0[s] + db_
-        delta_out[s] = max(ra, rb) - r0[s]
+            for j in range(n_joints):
+                work[s, j] = 0.0
+                if j <= m:
+                    work[s, j] = h[j] * max(
+                        math.hypot(ax - jx[j], ay - jy[j]), math.hypot(bx - jx[j], by - jy[j])
+                    )
         # outer tangent segments (absent when one disk contains the other)
         ex, ey = bx - ax, by - ay
         d = math.hypot(ex, ey)
@@ -166,7 +235,6 @@ def _cell_requirements(
                 tx[4 * k + 1] = ay + ra * ny
                 tx[4 * k + 2] = bx + rb * nx
                 tx[4 * k + 3] = by + rb * ny
-        # is P inside the piece? distance from P to the piece
         da = math.hypot(ax - px, ay - py)
         db = math.hypot(bx - px, by - py)
         dist = min(da - ra, db - rb)
@@ -194,76 +262,163 @@ def _cell_requirements(
             if pos == 0 or neg == 0:
                 inside = True
         near = min(near, max(0.0, dist))
-        if inside:
-            status |= INSIDE | FOV_OUT
-            continue
-        # angular span of the piece as seen from P, in device angles
+        caps_ok = not inside
+        ci0, ci1 = 0, -1
         aa = math.atan2(ay - py, ax - px)
         ab = math.atan2(by - py, bx - px)
-        ba = math.asin(min(1.0, ra / da))
-        bb = math.asin(min(1.0, rb / db))
-        dab = _wrap(ab - aa)
-        lo = min(-ba, dab - bb)
-        hi = max(ba, dab + bb)
-        if mirror > 0.0:
-            dlo = aa + lo - rot
-            dhi = aa + hi - rot
-        else:
-            dlo = rot - (aa + hi)
-            dhi = rot - (aa + lo)
-        shift = _wrap(0.5 * (dlo + dhi) - mid) - (0.5 * (dlo + dhi) - mid)
-        dlo += shift
-        dhi += shift
-        if dlo < ext_lo or dhi > ext_hi:
+        if caps_ok:
+            ba = math.asin(min(1.0, ra / da))
+            bb = math.asin(min(1.0, rb / db))
+            dab = _wrap(ab - aa)
+            dlo, dhi = _device_span(aa, min(-ba, dab - bb), max(ba, dab + bb), rot, mirror, mid)
+            caps_ok = dlo >= ext_lo and dhi <= ext_hi
+            ci0, ci1 = _beam_range(dlo, dhi, start, step, nb_, wedge)
+        # -- bound 2: the first-order hull (cells only)
+        zono_ok = False
+        z_inside = False
+        nh = 0
+        rz = 0.0
+        zi0, zi1 = 0, -1
+        if bounded:
+            nh, e = zonotope_hull(ax, ay, bx, by, na, nb2, m, jx, jy, h, lengths, sc, hx, hy)
+            rz = r0[s] + e
+            z_inside = hull_contains(px, py, hx, hy, nh, rz)
+            if not z_inside:
+                a0 = math.atan2(hy[0] - py, hx[0] - px)
+                zlo, zhi = 0.0, 0.0
+                for k in range(nh):
+                    dk = math.hypot(hx[k] - px, hy[k] - py)
+                    bk = math.asin(min(1.0, rz / dk))
+                    rel = _wrap(math.atan2(hy[k] - py, hx[k] - px) - a0)
+                    if k == 0 or rel - bk < zlo:
+                        zlo = rel - bk
+                    if k == 0 or rel + bk > zhi:
+                        zhi = rel + bk
+                dlo, dhi = _device_span(a0, zlo, zhi, rot, mirror, mid)
+                zono_ok = dlo >= ext_lo and dhi <= ext_hi
+                zi0, zi1 = _beam_range(dlo, dhi, start, step, nb_, wedge)
+        if not caps_ok and not zono_ok:
             status |= FOV_OUT
-        # beams whose footprint may meet the span (one extra each side: exact anyway)
-        if wedge:
-            i0 = int(math.ceil((dlo - start) / step - 0.5)) - 1
-            i1 = int(math.floor((dhi - start) / step + 0.5)) + 1
+            if inside and (z_inside or not bounded):
+                status |= INSIDE
+            continue
+        if caps_ok and zono_ok:
+            i0, i1 = max(ci0, zi0), min(ci1, zi1)
+        elif caps_ok:
+            i0, i1 = ci0, ci1
         else:
-            i0 = int(math.ceil((dlo - start) / step)) - 1
-            i1 = int(math.floor((dhi - start) / step)) + 1
-        i0 = max(i0, 0)
-        i1 = min(i1, nb_ - 1)
+            i0, i1 = zi0, zi1
         if i1 < i0:
             continue
         lo_all = min(lo_all, i0)
         hi_all = max(hi_all, i1)
         if wedge:
-            prev = _ray_far(px, py, ub[i0, 0], ub[i0, 1], ax, ay, ra, bx, by, rb, tang, tx)
-            # device angles of the disks' farthest points
-            fa = (aa - rot) * mirror
-            fa += _wrap(fa - mid) - (fa - mid)
-            fb = (ab - rot) * mirror
-            fb += _wrap(fb - mid) - (fb - mid)
-            ia = int(math.floor((fa - start) / step + 0.5)) if da > 0.0 else -10
-            ib = int(math.floor((fb - start) / step + 0.5)) if db > 0.0 else -10
-            for i in range(i0, i1 + 1):
-                nxt = _ray_far(
-                    px, py, ub[i + 1, 0], ub[i + 1, 1], ax, ay, ra, bx, by, rb, tang, tx
+            # far points of disks whose direction lies in a beam's wedge
+            ia, ib = -10, -10
+            if caps_ok:
+                ia = (
+                    int(
+                        math.floor(
+                            (_device_angle(ax, ay, px, py, rot, mirror, mid) - start) / step + 0.5
+                        )
+                    )
+                    if da > 0.0
+                    else -10
                 )
-                v = max(prev, nxt)
-                if i == ia:
-                    v = max(v, da + ra)
-                if i == ib:
-                    v = max(v, db + rb)
+                ib = (
+                    int(
+                        math.floor(
+                            (_device_angle(bx, by, px, py, rot, mirror, mid) - start) / step + 0.5
+                        )
+                    )
+                    if db > 0.0
+                    else -10
+                )
+            if zono_ok:
+                for k in range(nh):
+                    dk = math.hypot(hx[k] - px, hy[k] - py)
+                    if dk > 0.0:
+                        ik = int(
+                            math.floor(
+                                (_device_angle(hx[k], hy[k], px, py, rot, mirror, mid) - start)
+                                / step
+                                + 0.5
+                            )
+                        )
+                        if i0 <= ik <= i1 and dk + rz > cand[ik]:
+                            cand[ik] = dk + rz
+            pc = _ray_far(px, py, ub[i0, 0], ub[i0, 1], ax, ay, ra, bx, by, rb, tang, tx)
+            pz = hull_ray_far(px, py, ub[i0, 0], ub[i0, 1], hx, hy, nh, rz) if zono_ok else 0.0
+            for i in range(i0, i1 + 1):
+                v = np.inf
+                if caps_ok:
+                    nc = _ray_far(
+                        px, py, ub[i + 1, 0], ub[i + 1, 1], ax, ay, ra, bx, by, rb, tang, tx
+                    )
+                    vc = max(pc, nc)
+                    if i == ia:
+                        vc = max(vc, da + ra)
+                    if i == ib:
+                        vc = max(vc, db + rb)
+                    v = vc
+                    pc = nc
+                if zono_ok:
+                    nz = hull_ray_far(px, py, ub[i + 1, 0], ub[i + 1, 1], hx, hy, nh, rz)
+                    vz = max(pz, nz, cand[i])
+                    cand[i] = NONE
+                    v = min(v, vz)
+                    pz = nz
                 if v > buf[i]:
                     buf[i] = v
                     who[i] = s
-                prev = nxt
         else:
             for i in range(i0, i1 + 1):
-                v = _ray_far(px, py, uc[i, 0], uc[i, 1], ax, ay, ra, bx, by, rb, tang, tx)
+                v = np.inf
+                if caps_ok:
+                    v = _ray_far(px, py, uc[i, 0], uc[i, 1], ax, ay, ra, bx, by, rb, tang, tx)
+                if zono_ok:
+                    v = min(v, hull_ray_far(px, py, uc[i, 0], uc[i, 1], hx, hy, nh, rz))
                 if v > buf[i]:
                     buf[i] = v
                     who[i] = s
     return lo_all, hi_all, status, near
 
 
+@nb.njit(cache=True)
+def _scratch(nb_, n_pieces, n_joints):
+    """Per-thread buffers of _cell_requirements: buf, who, work, sc, cand."""
+    k = max(scratch_size(n_joints), 4 * n_joints + 2)
+    return (
+        np.full(nb_, NONE),
+        np.zeros(nb_, dtype=np.int64),
+        np.zeros((n_pieces, n_joints)),
+        np.zeros((9, k)),
+        np.full(nb_, NONE),
+    )
+
+
 @nb.njit(cache=True, parallel=True)
 def _exact_pass(
-    centres, group, n_groups, link, va, vb, r0, lengths, base,
-    px, py, start, step, nb_, rot, mirror, wedge, ub, uc, n_chunks,
+    centres,
+    group,
+    n_groups,
+    link,
+    va,
+    vb,
+    r0,
+    lengths,
+    base,
+    px,
+    py,
+    start,
+    step,
+    nb_,
+    rot,
+    mirror,
+    wedge,
+    ub,
+    uc,
+    n_chunks,
 ):
     """Exact requirements at cell centres, max-reduced per group: (n_groups, n_beams);
     per cell: status bits, nearest distance, largest requirement."""
@@ -274,13 +429,34 @@ def _exact_pass(
     far = np.empty(n)
     zero = np.zeros(n_joints)
     for t in nb.prange(n_chunks):
-        buf = np.full(nb_, NONE)
-        who = np.empty(nb_, dtype=np.int64)
-        delta = np.empty(link.shape[0])
+        buf, who, work, sc, cand = _scratch(nb_, link.shape[0], n_joints)
         for k in range(t * n // n_chunks, (t + 1) * n // n_chunks):
             lo, hi, st, nr = _cell_requirements(
-                centres[k], zero, False, link, va, vb, r0, n_joints, lengths, base,
-                px, py, start, step, nb_, rot, mirror, wedge, ub, uc, buf, who, delta,
+                centres[k],
+                zero,
+                False,
+                link,
+                va,
+                vb,
+                r0,
+                n_joints,
+                lengths,
+                base,
+                px,
+                py,
+                start,
+                step,
+                nb_,
+                rot,
+                mirror,
+                wedge,
+                ub,
+                uc,
+                buf,
+                who,
+                work,
+                sc,
+                cand,
             )
             status[k] = st
             near[k] = nr
@@ -305,21 +481,58 @@ def _exact_pass(
 
 @nb.njit(cache=True, parallel=True)
 def _exact_cells(
-    centres, link, va, vb, r0, lengths, base,
-    px, py, start, step, nb_, rot, mirror, wedge, ub, uc, n_chunks,
+    centres,
+    link,
+    va,
+    vb,
+    r0,
+    lengths,
+    base,
+    px,
+    py,
+    start,
+    step,
+    nb_,
+    rot,
+    mirror,
+    wedge,
+    ub,
+    uc,
+    n_chunks,
 ):
     """Exact requirements of every pose: (n, n_beams) float32 metres, NONE = nothing."""
     n, n_joints = centres.shape
     res = np.full((n, nb_), np.float32(NONE))
     zero = np.zeros(n_joints)
     for t in nb.prange(n_chunks):
-        buf = np.full(nb_, NONE)
-        who = np.empty(nb_, dtype=np.int64)
-        delta = np.empty(link.shape[0])
+        buf, who, work, sc, cand = _scratch(nb_, link.shape[0], n_joints)
         for k in range(t * n // n_chunks, (t + 1) * n // n_chunks):
             lo, hi, _, _ = _cell_requirements(
-                centres[k], zero, False, link, va, vb, r0, n_joints, lengths, base,
-                px, py, start, step, nb_, rot, mirror, wedge, ub, uc, buf, who, delta,
+                centres[k],
+                zero,
+                False,
+                link,
+                va,
+                vb,
+                r0,
+                n_joints,
+                lengths,
+                base,
+                px,
+                py,
+                start,
+                step,
+                nb_,
+                rot,
+                mirror,
+                wedge,
+                ub,
+                uc,
+                buf,
+                who,
+                work,
+                sc,
+                cand,
             )
             for i in range(lo, hi + 1):
                 res[k, i] = buf[i]
@@ -329,8 +542,31 @@ def _exact_cells(
 
 @nb.njit(cache=True, parallel=True)
 def _bounded_pass(
-    centres, halves, group, n_groups, lower, tol, accept_all, link, va, vb, r0, lever,
-    lengths, base, px, py, start, step, nb_, rot, mirror, wedge, ub, uc, n_chunks,
+    centres,
+    halves,
+    group,
+    n_groups,
+    lower,
+    tol,
+    accept_all,
+    link,
+    va,
+    vb,
+    r0,
+    lever,
+    lengths,
+    base,
+    px,
+    py,
+    start,
+    step,
+    nb_,
+    rot,
+    mirror,
+    wedge,
+    ub,
+    uc,
+    n_chunks,
 ):
     """Bounded requirements of cells (every pose of the cell's box). A cell whose bound
     exceeds its group's lower bound by more than tol on some beam, or leaves the field
@@ -343,20 +579,47 @@ def _bounded_pass(
     split = np.zeros(n, dtype=np.int64)
     status = np.zeros(n, dtype=np.int64)
     for t in nb.prange(n_chunks):
-        buf = np.full(nb_, NONE)
-        who = np.zeros(nb_, dtype=np.int64)
+        buf, who, work, sc, cand = _scratch(nb_, link.shape[0], n_joints)
         delta = np.empty(link.shape[0])
         for k in range(t * n // n_chunks, (t + 1) * n // n_chunks):
             lo, hi, st, _ = _cell_requirements(
-                centres[k], halves[k], True, link, va, vb, r0, n_joints, lengths, base,
-                px, py, start, step, nb_, rot, mirror, wedge, ub, uc, buf, who, delta,
+                centres[k],
+                halves[k],
+                True,
+                link,
+                va,
+                vb,
+                r0,
+                n_joints,
+                lengths,
+                base,
+                px,
+                py,
+                start,
+                step,
+                nb_,
+                rot,
+                mirror,
+                wedge,
+                ub,
+                uc,
+                buf,
+                who,
+                work,
+                sc,
+                cand,
             )
             status[k] = st
             g = group[k]
             worst = -1
             worst_delta = -1.0
+            for s in range(link.shape[0]):
+                tot = 0.0
+                for j in range(n_joints):
+                    tot += work[s, j]
+                delta[s] = tot
             if st != 0:
-                # out of the field of view: shrink the piece that grew most
+                # out of the field of view: shrink the piece that moves most
                 for s in range(link.shape[0]):
                     if delta[s] > worst_delta:
                         worst_delta = delta[s]
@@ -372,7 +635,7 @@ def _bounded_pass(
                 reject[k] = True
                 best = -1.0
                 for j in range(n_joints):
-                    contrib = halves[k, j] * lever[worst, j]
+                    contrib = work[worst, j]
                     if contrib > best:
                         best = contrib
                         split[k] = j
@@ -430,8 +693,17 @@ class Kernel:
         c = np.ascontiguousarray(np.radians(centres_deg), dtype=np.float64)
         g = np.ascontiguousarray(group, dtype=np.int64)
         return _exact_pass(
-            c, g, n_groups, p.link, p.va_m, p.vb_m, p.r0_m, self.lengths, self.base,
-            *self._geo, _n_chunks(len(c)),
+            c,
+            g,
+            n_groups,
+            p.link,
+            p.va_m,
+            p.vb_m,
+            p.r0_m,
+            self.lengths,
+            self.base,
+            *self._geo,
+            _n_chunks(len(c)),
         )
 
     def exact_cells(self, centres_deg: np.ndarray) -> np.ndarray:
@@ -440,7 +712,14 @@ class Kernel:
         p = self.pieces
         c = np.ascontiguousarray(np.radians(centres_deg), dtype=np.float64)
         return _exact_cells(
-            c, p.link, p.va_m, p.vb_m, p.r0_m, self.lengths, self.base, *self._geo,
+            c,
+            p.link,
+            p.va_m,
+            p.vb_m,
+            p.r0_m,
+            self.lengths,
+            self.base,
+            *self._geo,
             _n_chunks(len(c)),
         )
 
@@ -463,7 +742,20 @@ class Kernel:
         g = np.ascontiguousarray(group, dtype=np.int64)
         lw = np.ascontiguousarray(lower, dtype=np.float64)
         return _bounded_pass(
-            c, h, g, lw.shape[0], lw, float(tol_m), bool(accept_all), p.link, p.va_m,
-            p.vb_m, p.r0_m, p.lever_m, self.lengths, self.base, *self._geo,
+            c,
+            h,
+            g,
+            lw.shape[0],
+            lw,
+            float(tol_m),
+            bool(accept_all),
+            p.link,
+            p.va_m,
+            p.vb_m,
+            p.r0_m,
+            p.lever_m,
+            self.lengths,
+            self.base,
+            *self._geo,
             _n_chunks(len(c)),
         )

@@ -87,14 +87,28 @@ def refine(
         progress_advance(1, f"round {depth + 1}: {len(c)} cells, {len(idx)} split")
         if not len(idx):
             break
+        # the corners of a rejected cell are poses of its group too: where a beam is
+        # reached only at the edge of the box (a joint limit), no centre ever sees it
+        corners = _corners(c[idx], h[idx])
         c, h, g = _split(c[idx], h[idx], g[idx], split[idx])
-        part_low, st, _, _ = kernel.exact(c, g, n_groups)
-        out = np.flatnonzero(st & FOV_OUT)
-        if len(out):
-            raise fov_error(c[out], st[out], describe_pose)
-        np.maximum(lower, part_low, out=lower)
+        for poses, groups in (
+            (corners, np.repeat(g[: len(idx)], len(corners) // len(idx))),
+            (c, g),
+        ):
+            part_low, st, _, _ = kernel.exact(poses, groups, n_groups)
+            out = np.flatnonzero(st & FOV_OUT)
+            if len(out):
+                raise fov_error(poses[out], st[out], describe_pose)
+            np.maximum(lower, part_low, out=lower)
         depth += 1
     return Refined(fields, lower, leaves, depth_limited, depth + 1)
+
+
+def _corners(c: np.ndarray, h: np.ndarray) -> np.ndarray:
+    """All 2^n_joints corners of each cell, cell-major: (n * 2^n_joints, n_joints)."""
+    n_joints = c.shape[1]
+    signs = np.array(np.meshgrid(*[[-1.0, 1.0]] * n_joints, indexing="ij")).reshape(n_joints, -1).T
+    return (c[:, None, :] + signs[None, :, :] * h[:, None, :]).reshape(-1, n_joints)
 
 
 def _split(c: np.ndarray, h: np.ndarray, g: np.ndarray, joint: np.ndarray):
@@ -110,9 +124,7 @@ def _split(c: np.ndarray, h: np.ndarray, g: np.ndarray, joint: np.ndarray):
     return np.concatenate([lo, hi]), np.concatenate([h2, h2]), np.concatenate([g, g])
 
 
-def fov_error(
-    poses: np.ndarray, status: np.ndarray, describe_pose, where: str = ""
-) -> InputError:
+def fov_error(poses: np.ndarray, status: np.ndarray, describe_pose, where: str = "") -> InputError:
     """The physical impossibility of exact poses that leave the field of view."""
     shown = "; ".join(describe_pose(p) for p in poses[:3])
     more = f" (and {len(poses) - 3} more poses)" if len(poses) > 3 else ""

@@ -1,0 +1,166 @@
+"""The second bound on a piece's swept region over a cell: a first-order (zonotope) hull.
+
+For a point X of link m, over the cell's box |q_j - c_j| <= h_j,
+
+    X(q) = X(c) + sum_j (q_j - c_j) R90 (X(c) - J_j(c)) + e,   |e| <= sum_k |w_k| H_k^2 / 2
+
+where w_k is link k's vector towards X (length_k for k < m, |v| for k = m) and
+H_k = h_0 + ... + h_k: each link turns by dphi_k with |dphi_k| <= H_k, and
+|R(d) w - w - d R90 w| <= |w| d^2 / 2. So X(q) lies in the zonotope
+X(c) + sum_j [-h_j, h_j] g_j dilated by the remainder. A piece A-B of a rigid link is a
+segment at every pose, so its swept set dilated by its base radius lies in
+conv(Z_A u Z_B) dilated by r = base + max(e_A, e_B): a convex polygon with rounded
+corners. Unlike the tapered capsule (an isotropic bound), it is thin across the
+directions the arm cannot move in, and its excess over the true sweep is second order.
+
+The envelope kernel takes, per piece and beam, the smaller of the two bounds.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+MAX_HULL = 64  # vertices of the hull of two zonotopes with up to 15 generators each
+
+
+@nb.njit(cache=True, inline="always")
+def _cross(ox, oy, ax, ay, bx, by) -> float:
+    return (ax - ox) * (by - oy) - (ay - oy) * (bx - ox)
+
+
+@nb.njit(cache=True)
+def zonotope_hull(ax, ay, bx, by, na, nb_, m, jx, jy, h, lengths, sc, hx, hy):
+    """Hull vertices (counter-clockwise) of the first-order sweep of the piece A-B of
+    link m into hx, hy; returns (count, remainder radius). na, nb_: |v| of A and B in the
+    link frame; h: (n_joints,) half-widths, radians; sc: (5, >= 4 (m+1)) scratch."""
+    n = m + 1
+    px_, py_, gx, gy, ga = sc[0], sc[1], sc[2], sc[3], sc[4]
+    # remainder: sum_k |w_k| H_k^2 / 2, for A and B
+    hk = 0.0
+    rest = 0.0
+    for k in range(m):
+        hk += h[k]
+        rest += lengths[k] * hk * hk * 0.5
+    hk += h[m]
+    ea = rest + na * hk * hk * 0.5
+    eb = rest + nb_ * hk * hk * 0.5
+    count = 0
+    for e in range(2):
+        x = ax if e == 0 else bx
+        y = ay if e == 0 else by
+        # generators, flipped into the upper half plane, sorted by angle (insertion sort)
+        for j in range(n):
+            u = -h[j] * (y - jy[j])
+            w = h[j] * (x - jx[j])
+            if w < 0.0 or (w == 0.0 and u < 0.0):
+                u, w = -u, -w
+            k = j
+            a = math.atan2(w, u)
+            while k > 0 and ga[k - 1] > a:
+                gx[k], gy[k], ga[k] = gx[k - 1], gy[k - 1], ga[k - 1]
+                k -= 1
+            gx[k], gy[k], ga[k] = u, w, a
+        sx, sy = 0.0, 0.0
+        for j in range(n):
+            sx += gx[j]
+            sy += gy[j]
+        vx, vy = x - sx, y - sy
+        for j in range(n):
+            px_[count], py_[count] = vx, vy
+            count += 1
+            vx += 2.0 * gx[j]
+            vy += 2.0 * gy[j]
+        for j in range(n):
+            px_[count], py_[count] = vx, vy
+            count += 1
+            vx -= 2.0 * gx[j]
+            vy -= 2.0 * gy[j]
+    # sort the 4n points by (x, y): insertion sort, n is small
+    for i in range(1, count):
+        x, y = px_[i], py_[i]
+        k = i
+        while k > 0 and (px_[k - 1] > x or (px_[k - 1] == x and py_[k - 1] > y)):
+            px_[k], py_[k] = px_[k - 1], py_[k - 1]
+            k -= 1
+        px_[k], py_[k] = x, y
+    # monotone chain
+    k = 0
+    for i in range(count):
+        while k >= 2 and _cross(hx[k - 2], hy[k - 2], hx[k - 1], hy[k - 1], px_[i], py_[i]) <= 0:
+            k -= 1
+        hx[k], hy[k] = px_[i], py_[i]
+        k += 1
+    low = k + 1
+    for i in range(count - 2, -1, -1):
+        while k >= low and _cross(hx[k - 2], hy[k - 2], hx[k - 1], hy[k - 1], px_[i], py_[i]) <= 0:
+            k -= 1
+        hx[k], hy[k] = px_[i], py_[i]
+        k += 1
+    k = max(1, k - 1)  # the last point repeats the first
+    return k, max(ea, eb)
+
+
+@nb.njit(cache=True, inline="always")
+def hull_ray_far(px, py, ux, uy, hx, hy, nh, r) -> float:
+    """Far intersection distance of the ray P + t u (t >= 0) with the hull dilated by r
+    (disks at the vertices, edges offset outwards); -1 if it misses."""
+    best = -1.0
+    for k in range(nh):
+        wx, wy = hx[k] - px, hy[k] - py
+        b = ux * wx + uy * wy
+        disc = b * b - (wx * wx + wy * wy - r * r)
+        if disc >= 0.0:
+            t = b + math.sqrt(disc)
+            if t >= 0.0 and t > best:
+                best = t
+        if nh < 2:
+            continue
+        k1 = k + 1 if k + 1 < nh else 0
+        ex, ey = hx[k1] - hx[k], hy[k1] - hy[k]
+        ln = math.hypot(ex, ey)
+        if ln == 0.0:
+            continue
+        nx, ny = ey / ln * r, -ex / ln * r  # outward for a counter-clockwise hull
+        q0x, q0y = hx[k] + nx, hy[k] + ny
+        den = ux * ey - uy * ex
+        if den != 0.0:
+            dx, dy = q0x - px, q0y - py
+            t = (dx * ey - dy * ex) / den
+            s = (dx * uy - dy * ux) / den
+            if 0.0 <= s <= 1.0 and t >= 0.0 and t > best:
+                best = t
+    return best
+
+
+@nb.njit(cache=True)
+def hull_contains(px, py, hx, hy, nh, r) -> bool:
+    """Is P inside the hull dilated by r?"""
+    if nh >= 3:
+        inside = True
+        for k in range(nh):
+            k1 = k + 1 if k + 1 < nh else 0
+            if _cross(hx[k], hy[k], hx[k1], hy[k1], px, py) < 0.0:
+                inside = False
+                break
+        if inside:
+            return True
+    for k in range(nh):
+        if math.hypot(hx[k] - px, hy[k] - py) <= r:
+            return True
+        k1 = k + 1 if k + 1 < nh else 0
+        sx, sy = hx[k1] - hx[k], hy[k1] - hy[k]
+        ll = sx * sx + sy * sy
+        if ll > 0.0:
+            t = min(1.0, max(0.0, ((px - hx[k]) * sx + (py - hy[k]) * sy) / ll))
+            if math.hypot(hx[k] + t * sx - px, hy[k] + t * sy - py) <= r:
+                return True
+    return False
+
+
+@nb.njit(cache=True)
+def scratch_size(n_joints: int) -> int:
+    """Length of the scratch rows and hull arrays zonotope_hull needs."""
+    return max(MAX_HULL, 4 * (n_joints + 1) + 2)
