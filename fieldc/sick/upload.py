@@ -176,7 +176,10 @@ def upload_build(
     dialect, url = transport.settings.dialect, transport.url
     dev = _Device(transport, password, level)
 
-    dev.login()
+    try:
+        dev.login()
+    except DeviceError as exc:
+        raise DeviceError(f"{exc}\nnothing was written: the scanner is as it was") from None
     say(f"logged in to {url} at level {level}")
     try:
         device: dict[str, bytes] = {}

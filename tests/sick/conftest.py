@@ -73,13 +73,10 @@ def connect():
         t.close()
 
 
-@pytest.fixture(scope="session")
-def real_build(tmp_path_factory) -> Path:
-    """`fieldc build machines/paper-3link.yaml` into a session folder (about 15 s, once).
-    Tests must copy it before changing anything in it."""
-    out = tmp_path_factory.mktemp("real") / "paper_3link"
+def _build(tmp_path_factory, machine: Path) -> Path:
+    out = tmp_path_factory.mktemp("real") / machine.stem
     proc = subprocess.run(
-        [sys.executable, "-m", "fieldc.cli", "build", "machines/paper-3link.yaml", "-o", str(out)],
+        [sys.executable, "-m", "fieldc.cli", "build", str(machine), "-o", str(out), "-q"],
         cwd=REPO,
         capture_output=True,
         text=True,
@@ -88,3 +85,17 @@ def real_build(tmp_path_factory) -> Path:
     if proc.returncode != 0 or not (out / "fields.json").exists():
         pytest.skip(f"fieldc build is not available yet: {proc.stderr.strip()[-300:]}")
     return out
+
+
+@pytest.fixture(scope="session")
+def real_build(tmp_path_factory) -> Path:
+    """`fieldc build machines/paper-3link.yaml` (10 fields on 541 beams), once per session.
+    Tests must copy it before changing anything in it."""
+    return _build(tmp_path_factory, REPO / "machines" / "paper-3link.yaml")
+
+
+@pytest.fixture(scope="session")
+def small_build(tmp_path_factory) -> Path:
+    """A real build of tests/sick/sick_tiny.yaml (8 cells, 3 fields): `fieldc verify` takes
+    seconds on it, where the paper arm takes half a minute. Copy before changing it."""
+    return _build(tmp_path_factory, Path(__file__).parent / "sick_tiny.yaml")

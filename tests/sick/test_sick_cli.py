@@ -33,15 +33,6 @@ def skip_verify(monkeypatch):
     monkeypatch.setattr("fieldc.sick.upload.check_verified", lambda outdir: None)
 
 
-@pytest.fixture
-def needs_verify():
-    """The real `fieldc verify` (being written in parallel): these tests run once it exists."""
-    try:
-        from fieldc.verify import verify_build  # noqa: F401
-    except ImportError:
-        pytest.skip("fieldc.verify.verify_build is not available yet")
-
-
 def run(args, env=None, input=None):
     result = CliRunner().invoke(main, args, env=env or {}, input=input, catch_exceptions=False)
     return result.exit_code, result.stdout, result.stderr
@@ -105,29 +96,30 @@ def test_usage_and_input_errors(tiny_build, skip_verify, tmp_path):
     assert code == 2 and "bad fault 'explode'" in err
 
 
-def test_refuses_a_folder_that_does_not_verify(needs_verify, real_build, tmp_path):
+def test_refuses_a_folder_that_does_not_verify(small_build, tmp_path):
     bad = tmp_path / "not_proved"
-    shutil.copytree(real_build, bad)
+    shutil.copytree(small_build, bad)
     cert = json.loads((bad / "certificate.json").read_text())
     cert["proved"] = False
     (bad / "certificate.json").write_text(json.dumps(cert, indent=2))
     code, _, err = run(["upload", str(bad), "--port", "socket://127.0.0.1:9"])
     assert code == 3
-    assert f"fieldc: error: refusing to upload {bad}: it does not verify" in err
+    assert f"fieldc: error: refusing to upload {bad}: it does not verify:\n  integrity: " in err
+    assert "proved" in err
     assert "Password" not in err  # refused before asking for anything
     code, _, err = run(["upload", str(bad), "--dry-run"])
     assert code == 3
 
 
-def test_refuses_a_tampered_field(needs_verify, real_build, tmp_path):
+def test_refuses_a_tampered_field(small_build, tmp_path):
     bad = tmp_path / "tampered"
-    shutil.copytree(real_build, bad)
+    shutil.copytree(small_build, bad)
     doc = json.loads((bad / "fields.json").read_text())
     beam = next(i for i, d in enumerate(doc["fields"][0]["distances_mm"]) if d > 0)
     doc["fields"][0]["distances_mm"][beam] -= 100
     (bad / "fields.json").write_text(json.dumps(doc))
     code, _, err = run(["upload", str(bad), "--dry-run"])
-    assert code == 3 and "it does not verify" in err
+    assert code == 3 and "it does not verify:\n  integrity: " in err and "fields.json" in err
 
 
 def _start_emulate(args: list[str]) -> tuple[subprocess.Popen, list[str]]:
@@ -188,12 +180,12 @@ def test_emulate_foreground_over_tcp_and_pty(tiny_build, skip_verify, tmp_path):
     assert decode_field(stored["field002"]).name == "FIELD3"
 
 
-def test_real_build_through_the_cli(needs_verify, real_build, tmp_path):
+def test_real_build_through_the_cli(small_build, tmp_path):
     """The whole path: the real build, the real `fieldc verify`, the emulator process."""
     state = tmp_path / "state.json"
-    model = json.loads((real_build / "fields.json").read_text())["scanner"]["model"]
+    model = json.loads((small_build / "fields.json").read_text())["scanner"]["model"]
     folder = tmp_path / "build"
-    shutil.copytree(real_build, folder)
+    shutil.copytree(small_build, folder)
     proc, (url,) = _start_emulate(
         ["--listen", "127.0.0.1:0", "--model", model, "--state", str(state)]
     )

@@ -91,6 +91,7 @@ def test_wrong_password(emulators, connect, tmp_path, device_with_fields):
     )
     assert message.startswith("login at level 3 (authorized client) refused by socket://")
     assert "wrong password" in message
+    assert message.endswith("\nnothing was written: the scanner is as it was")
     assert after == before
 
 
