@@ -80,18 +80,20 @@ def upload(
     """
     from pathlib import Path
 
+    from fieldc.progress import Progress
     from fieldc.sick.telegrams import render_dry_run
     from fieldc.sick.transport import PortSettings, Transport
     from fieldc.sick.upload import check_verified, load_plan, upload_build
 
     folder = Path(outdir)
+    if not dry_run and not url:
+        raise click.UsageError("--port URL is required (or --dry-run)")
+    _say(f"verifying {folder} before the upload")
+    check_verified(folder, Progress())
     if dry_run:
-        check_verified(folder)
         click.echo(render_dry_run(load_plan(folder), dialect, level), nl=False)
         return
-    if not url:
-        raise click.UsageError("--port URL is required (or --dry-run)")
-    check_verified(folder)
+    assert url is not None
     load_plan(folder)  # bad input is reported before asking for a password
     password = os.environ.get("FIELDC_PASSWORD")
     if password is None:

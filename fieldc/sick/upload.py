@@ -57,7 +57,7 @@ def load_plan(outdir: Path) -> UploadPlan:
     return plan_upload(doc)
 
 
-def check_verified(outdir: Path) -> None:
+def check_verified(outdir: Path, progress=None) -> None:
     """Raise CoverageError (exit 3) unless `fieldc verify` passes on outdir."""
     try:
         from fieldc.verify import verify_build  # type: ignore[attr-defined,unused-ignore]
@@ -65,7 +65,7 @@ def check_verified(outdir: Path) -> None:
         raise CoverageError(
             f"refusing to upload {outdir}: fieldc verify is not available to check it"
         ) from None
-    result = verify_build(Path(outdir))
+    result = verify_build(Path(outdir), progress=progress)
     if not result.ok:
         shown = "\n  ".join(str(p) for p in list(result.problems)[:20]) or "(no details)"
         raise CoverageError(f"refusing to upload {outdir}: it does not verify:\n  {shown}")

@@ -30,7 +30,7 @@ HASH = f"{password_hash('client'):08x}"
 def skip_verify(monkeypatch):
     """For tests of the device side of the CLI: the verification itself is tested below
     against the real `fieldc verify`."""
-    monkeypatch.setattr("fieldc.sick.upload.check_verified", lambda outdir: None)
+    monkeypatch.setattr("fieldc.sick.upload.check_verified", lambda outdir, progress=None: None)
 
 
 def run(args, env=None, input=None):
