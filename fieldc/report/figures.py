@@ -218,6 +218,7 @@ def centres_figure(
     fig = new_figure(WIDTH_IN, _height_in(_padded(points, 0.3), WIDTH_IN - 1.6, 0.5))
     ax = fig.add_subplot()
     field = cells.field_of_cell[shown]
+    size = float(np.clip(60.0 / math.sqrt(max(len(shown), 1)), 2.0, 6.0))
     for k in range(n_fields):
         sel = field == k
         if sel.any():
@@ -225,7 +226,7 @@ def centres_figure(
                 com[sel, 0],
                 com[sel, 1],
                 ".",
-                ms=2.0,
+                ms=size,
                 color=colours[k],
                 label=f"field {k}",
                 gid=f"data-com-{k}",
@@ -234,7 +235,7 @@ def centres_figure(
     _markers(ax, machine, beams)
     _limits(ax, points)
     _plane_axes(ax)
-    ax.legend(loc="center left", bbox_to_anchor=(1.0, 0.5), markerscale=5, frameon=False)
+    ax.legend(loc="center left", bbox_to_anchor=(1.0, 0.5), markerscale=6.0 / size, frameon=False)
     return fig
 
 
@@ -305,9 +306,10 @@ def distances_figure(beams: Beams, distances_mm: np.ndarray, titles: list[str]) 
     for k, ax in enumerate(axes):
         ax.plot(beams.angles_deg, envelope_m, color="#b0b0b0", lw=0.6, zorder=1)
         have = ~np.isnan(d_m[k])
-        ax.fill_between(
+        fill = ax.fill_between(
             beams.angles_deg, 0, d_m[k], where=have, color=colours[k], alpha=0.25, lw=0, zorder=2
         )
+        fill.set_gid(f"data-d-fill-{k}")
         ax.plot(beams.angles_deg, d_m[k], color=colours[k], lw=1.1, zorder=3, gid=f"data-d-{k}")
         ax.set_xlim(lo - 2, hi + 2)
         ax.set_ylim(0, top)

@@ -66,7 +66,9 @@ def field_outlines_m(beams: Beams, distances_mm: np.ndarray) -> list[np.ndarray]
     used = d_m > 0
     polygons = []
     edges = np.flatnonzero(np.diff(np.concatenate([[0], used.astype(np.int8), [0]])))
-    offsets = np.linspace(-0.5, 0.5, ARC_POINTS) * beams.resolution_deg
+    # walk each wedge in the direction the beams advance (clockwise when mirrored)
+    turn = -1.0 if beams.n > 1 and beams.angles_deg[1] < beams.angles_deg[0] else 1.0
+    offsets = np.linspace(-0.5, 0.5, ARC_POINTS) * beams.resolution_deg * turn
     for start, stop in zip(edges[::2], edges[1::2], strict=True):
         ang = np.radians(beams.angles_deg[start:stop, None] + offsets[None, :]).ravel()
         r = np.repeat(d_m[start:stop], ARC_POINTS)

@@ -114,9 +114,8 @@ def verification(
     if found is not None:
         title = "What verify found missing" if unproved(certificate_doc) else "What verify tested"
         parts += [Html(f"<h3>{esc(title)}</h3>"), found]
-    problems = [str(p) for p in verify_doc.get("problems") or []]
-    if problems:
-        parts += [Html("<h3>Problems</h3>"), problems_list(problems)]
+    if figure is not None:
+        parts.append(figure)
     counterexamples = list(verify_doc.get("counterexamples") or [])
     if counterexamples:
         shown = min(len(counterexamples), tables.COUNTEREXAMPLES_SHOWN)
@@ -128,6 +127,7 @@ def verification(
             ),
             tables.counterexample_table(counterexamples),
         ]
-    if figure is not None:
-        parts.append(figure)
+    problems = [str(p) for p in verify_doc.get("problems") or []]
+    if problems:
+        parts += [Html("<h3>Problems verify reported</h3>"), problems_list(problems)]
     return tuple(parts)
