@@ -1,10 +1,18 @@
 """Check 2, proof: every cell's swept region lies inside its field's region (shapely).
 
-For each lookup cell (a closed box of joint angles, widened by max_speed * latency), each
-body piece's swept set is enclosed in a circumscribed tapered-capsule polygon
-(fieldc.verify.swept) and must lie in the interior of the field's region, a polygon inside
-the true one (fieldc.verify.region). Both approximations err on the safe side, so a cell
-that fits is covered at every continuous pose.
+For each lookup cell (a closed box of joint angles, widened by max_speed * latency; the
+widened box is what gets subdivided) each body piece's swept set is enclosed twice: in
+the tapered capsule of the motion bound (fieldc.verify.swept) and in the first-order hull
+with its remainder (fieldc.verify.zonotope); one enclosure that fits is enough.
+
+A piece fits when the exact radial slack of the enclosure is >= 0: the enclosure's parts
+are disks and polygons whose farthest point in every beam's footprint is computed in
+closed form. Shapely checks the same enclosures as polygons circumscribing them, in the
+field's region as a polygon inside the true one (fieldc.verify.region): where it agrees,
+two routes say so; where a shape is closer to its field's edge than the polygons' excess
+shapely cannot place it and the exact check decides alone (counted and reported); where
+shapely places a shape that the exact check finds outside, verify has a bug and the proof
+is void.
 
 A cell that does not fit is examined at its centre with exact geometry
 (fieldc.verify.exact): a pose outside its field there is a counterexample. Otherwise the
@@ -31,11 +39,13 @@ from fieldc.verify.arm import chord, motion_bound_m, to_plane
 from fieldc.verify.exact import pose_excess_m
 from fieldc.verify.setup import Setup
 from fieldc.verify.swept import (
+    SEGMENTS,
     disk_slack_m,
     polygon_slack_m,
     tangent_quads_m,
     tapered_capsules_m,
 )
+from fieldc.verify.zonotope import first_order_hulls, remainder_m, rounded_polygons, rounded_slack_m
 
 MAX_DEPTH = 64  # halvings of one lookup cell
 MAX_SUB_CELLS = 3_000_000  # sub-cells examined below the lookup cells, in all
@@ -132,7 +142,8 @@ class _Evaluator:
     def _chunk(self, centres_deg, halves_deg, field, links):
         s = self.s
         n = len(field)
-        h_rad = np.radians(halves_deg + s.widen_deg)
+        h_rad = np.radians(halves_deg)
+        lengths = s.chain.lengths_m
         joints, phi = s.chain.frames(centres_deg)
         ok = np.ones((n, self.links), dtype=bool)
         slack = np.full((n, self.links), np.inf)
@@ -144,8 +155,14 @@ class _Evaluator:
         rho = regions.radius_m
         wedge = s.beams.wedge
 
-        def record(m: int, coords: np.ndarray, exact: np.ndarray) -> None:
-            placed = regions.holds(shapely.polygons(coords), field)
+        def record(m: int, alternatives: list[tuple[np.ndarray, np.ndarray]]) -> None:
+            """alternatives: (polygon corners for shapely, exact slack) of enclosures of
+            the same swept set: one that fits is enough."""
+            placed = np.zeros(n, dtype=bool)
+            exact = np.full(n, -np.inf)
+            for coords, ex in alternatives:
+                placed |= regions.holds(shapely.polygons(coords), field)
+                exact = np.maximum(exact, ex)
             counts["shapes"] += n
             counts["shapely"] += int((placed & (exact >= 0.0)).sum())
             counts["exact_only"] += int((~placed & (exact >= 0.0)).sum())
@@ -164,6 +181,7 @@ class _Evaluator:
                 db = motion_bound_m(b, joints, link, h_rad)
                 for t, p in enumerate(pieces):
                     at, bt = np.ascontiguousarray(a[:, t]), np.ascontiguousarray(b[:, t])
+                    # enclosure 1: the tapered capsule of the motion bound
                     ra = np.maximum(pc.radius_m[p] + da[:, t], MIN_RADIUS_M)
                     rb = np.maximum(pc.radius_m[p] + db[:, t], MIN_RADIUS_M)
                     quad, nested = tangent_quads_m(at, ra, bt, rb)
@@ -173,7 +191,19 @@ class _Evaluator:
                     )
                     q = polygon_slack_m(quad, field, rho, px, py, self.geo, wedge)
                     exact = np.minimum(exact, np.where(nested, np.inf, q))
-                    record(m, tapered_capsules_m(at, ra, bt, rb), exact)
+                    caps = (tapered_capsules_m(at, ra, bt, rb), exact)
+                    # enclosure 2: first order plus remainder
+                    e = np.maximum(
+                        remainder_m(lengths, m, float(np.hypot(*pc.va_m[p])), h_rad),
+                        remainder_m(lengths, m, float(np.hypot(*pc.vb_m[p])), h_rad),
+                    )
+                    rho_z = np.maximum(pc.radius_m[p] + e, MIN_RADIUS_M)
+                    hull, count = first_order_hulls(at, bt, joints, m + 1, h_rad)
+                    zono = (
+                        rounded_polygons(hull, count, rho_z, SEGMENTS),
+                        rounded_slack_m(hull, count, rho_z, field, rho, px, py, self.geo, wedge),
+                    )
+                    record(m, [caps, zono])
             for ol in s.outlines:
                 if ol.link != m:
                     continue
@@ -181,7 +211,7 @@ class _Evaluator:
                 coords = np.ascontiguousarray(
                     to_plane(joints, phi, np.full(k, ol.link), ol.vertices_m)
                 )
-                record(m, coords, polygon_slack_m(coords, field, rho, px, py, self.geo, wedge))
+                record(m, [(coords, polygon_slack_m(coords, field, rho, px, py, self.geo, wedge))])
         return ok, slack, counts
 
 
@@ -204,6 +234,7 @@ def prove(
     build = s.build
     refuted = set(refuted or ())
     centres, halves, idx = grid_cells(s)
+    halves = halves + s.widen_deg  # the box each cell must cover; split as a whole
     field = build.field_of_cell.copy()
     cell_id = np.arange(len(field))
     if build.fallback is not None:
@@ -260,8 +291,7 @@ def prove(
             joints_c = s.chain.frames(c)[0]
             ends = np.concatenate([seg[..., :2], seg[..., 2:]], axis=1)  # (n, E, 2)
             failing_end = ~lok[:, ends_link]  # (n, E)
-            w = s.widen_deg
-            shrink = chord(np.radians(h + w)) - chord(np.radians(h / 2 + w))  # (n, J)
+            shrink = chord(np.radians(h)) - chord(np.radians(h / 2))  # (n, J)
             gain = np.zeros_like(h)
             for j in range(n_joints):
                 dist = np.hypot(*(ends - joints_c[:, j, None]).transpose(2, 0, 1))

@@ -82,17 +82,15 @@ def _units(px, py, x, y, rot, mirror, start, res, centre) -> float:
 
 
 @nb.njit(cache=True, nogil=True)
-def polygon_slack_m(coords, field, radius_m, px, py, geo, wedge):
-    """Radial slack of each polygon in its field: min over the polygon's points x in a
-    beam's footprint of rho_i - |x - P| (metres; -inf if it leaves the field of view or
-    holds the scanner, +inf if no footprint meets it).
+def poly_slack_one(coords, nv, rho, px, py, geo, wedge, units) -> float:
+    """Radial slack of one polygon (its first nv corners, coords (>= nv, 2)) in the
+    field rho (n_beams,): min over its points x in a beam's footprint of rho_i - |x - P|
+    (metres); -inf if it leaves the field of view or holds the scanner, +inf if no
+    footprint meets it. units: scratch (>= nv + 1,).
 
-    coords: (n, V, 2) corners; field: (n,) int; radius_m: (n_fields, n_beams) rho;
-    geo: rot, mirror, start, res, centre (degrees), fov_lo, fov_hi (beam units).
-
-    On a convex polygon's part in a footprint, |x - P| peaks at a corner of that part: a
-    polygon corner inside, or where a bounding ray crosses an edge; so those points are
-    all that is looked at.
+    On a polygon's part in a footprint, |x - P| (convex) peaks at a corner of that part:
+    a polygon corner inside, or where a bounding ray crosses an edge; so those points
+    are all that is looked at.
     """
     rot, mirror, start, res, centre, fov_lo, fov_hi = (
         geo[0],
@@ -103,62 +101,125 @@ def polygon_slack_m(coords, field, radius_m, px, py, geo, wedge):
         geo[5],
         geo[6],
     )
-    n_poly, n_v = coords.shape[0], coords.shape[1]
-    n = radius_m.shape[1]
-    out = np.empty(n_poly)
-    units = np.empty(n_v + 1)
-    for q in range(n_poly):
-        rho = radius_m[field[q]]
-        slack = np.inf
-        units[0] = _units(px, py, coords[q, 0, 0], coords[q, 0, 1], rot, mirror, start, res, centre)
-        inside = False
-        for k in range(n_v):
-            x0, y0 = coords[q, k, 0] - px, coords[q, k, 1] - py
-            k1 = (k + 1) % n_v
-            x1, y1 = coords[q, k1, 0] - px, coords[q, k1, 1] - py
-            if x0 == 0.0 and y0 == 0.0:
-                inside = True
-            turn = math.degrees(math.atan2(x0 * y1 - y0 * x1, x0 * x1 + y0 * y1))
-            units[k + 1] = units[k] + mirror * turn / res
-        if inside or abs(units[n_v] - units[0]) > 180.0 / res:
-            out[q] = -np.inf
-            continue
-        for k in range(n_v):
-            u = units[k]
-            if u < fov_lo or u > fov_hi:
-                slack = -np.inf
-                break
+    n = rho.shape[0]
+    units[0] = _units(px, py, coords[0, 0], coords[0, 1], rot, mirror, start, res, centre)
+    for k in range(nv):
+        x0, y0 = coords[k, 0] - px, coords[k, 1] - py
+        k1 = (k + 1) % nv
+        x1, y1 = coords[k1, 0] - px, coords[k1, 1] - py
+        if x0 == 0.0 and y0 == 0.0:
+            return -np.inf
+        turn = math.degrees(math.atan2(x0 * y1 - y0 * x1, x0 * x1 + y0 * y1))
+        units[k + 1] = units[k] + mirror * turn / res
+    if abs(units[nv] - units[0]) > 180.0 / res:
+        return -np.inf  # the polygon winds around the scanner
+    slack = np.inf
+    for k in range(nv):
+        u = units[k]
+        if u < fov_lo or u > fov_hi:
+            return -np.inf
+        if wedge:
+            d = math.hypot(coords[k, 0] - px, coords[k, 1] - py)
+            for i in range(max(0, math.ceil(u - 0.5)), min(n - 1, math.floor(u + 0.5)) + 1):
+                slack = min(slack, rho[i] - d)
+    for k in range(nv):
+        k1 = (k + 1) % nv
+        ax, ay = coords[k, 0] - px, coords[k, 1] - py
+        ex, ey = coords[k1, 0] - coords[k, 0], coords[k1, 1] - coords[k, 1]
+        lo, hi = min(units[k], units[k + 1]), max(units[k], units[k + 1])
+        if wedge:
+            m0, m1 = math.ceil(lo + 0.5), math.floor(hi + 0.5)
+        else:
+            m0, m1 = math.ceil(lo), math.floor(hi)
+        for m in range(m0, m1 + 1):
+            u = m - 0.5 if wedge else float(m)
+            ang = math.radians(rot + mirror * (start + u * res))
+            dx, dy = math.cos(ang), math.sin(ang)
+            den = dx * ey - dy * ex
+            if den == 0.0:
+                continue
+            t = (ax * ey - ay * ex) / den
             if wedge:
-                d = math.hypot(coords[q, k, 0] - px, coords[q, k, 1] - py)
-                for i in range(max(0, math.ceil(u - 0.5)), min(n - 1, math.floor(u + 0.5)) + 1):
-                    slack = min(slack, rho[i] - d)
-        if slack == -np.inf:
-            out[q] = slack
-            continue
-        for k in range(n_v):
-            k1 = (k + 1) % n_v
-            ax, ay = coords[q, k, 0] - px, coords[q, k, 1] - py
-            ex, ey = coords[q, k1, 0] - coords[q, k, 0], coords[q, k1, 1] - coords[q, k, 1]
-            lo, hi = min(units[k], units[k + 1]), max(units[k], units[k + 1])
-            if wedge:
-                m0, m1 = math.ceil(lo + 0.5), math.floor(hi + 0.5)
-            else:
-                m0, m1 = math.ceil(lo), math.floor(hi)
-            for m in range(m0, m1 + 1):
-                u = m - 0.5 if wedge else float(m)
-                ang = math.radians(rot + mirror * (start + u * res))
-                dx, dy = math.cos(ang), math.sin(ang)
-                den = dx * ey - dy * ex
-                if den == 0.0:
-                    continue
-                t = (ax * ey - ay * ex) / den
-                if wedge:
-                    for i in (m - 1, m):
-                        if 0 <= i < n:
-                            slack = min(slack, rho[i] - t)
-                elif 0 <= m < n:
+                if m - 1 >= 0:
+                    slack = min(slack, rho[m - 1] - t)
+                if m < n:
                     slack = min(slack, rho[m] - t)
-        out[q] = slack
+            elif 0 <= m < n:
+                slack = min(slack, rho[m] - t)
+    return slack
+
+
+@nb.njit(cache=True, nogil=True)
+def disk_slack_one(cx, cy, rr, rho, px, py, geo, wedge) -> float:
+    """Radial slack of the disk (cx, cy, rr) in the field rho, exactly: on a disk the
+    distance from P peaks in the centre's direction, elsewhere in a footprint only where
+    its bounding rays leave the disk. -inf outside the field of view or around P."""
+    rot, mirror, start, res, centre, fov_lo, fov_hi = (
+        geo[0],
+        geo[1],
+        geo[2],
+        geo[3],
+        geo[4],
+        geo[5],
+        geo[6],
+    )
+    n_beams = rho.shape[0]
+    dist = math.hypot(cx - px, cy - py)
+    if dist <= rr:
+        return -np.inf
+    u = _units(px, py, cx, cy, rot, mirror, start, res, centre)
+    half = math.degrees(math.asin(rr / dist)) / res
+    lo, hi = u - half, u + half
+    if lo < fov_lo or hi > fov_hi:
+        return -np.inf
+    slack = np.inf
+    if wedge:
+        for i in range(max(0, math.ceil(u - 0.5)), min(n_beams - 1, math.floor(u + 0.5)) + 1):
+            slack = min(slack, rho[i] - (dist + rr))
+        m0, m1 = math.ceil(lo + 0.5), math.floor(hi + 0.5)
+    else:
+        m0, m1 = math.ceil(lo), math.floor(hi)
+    wx, wy = cx - px, cy - py
+    for m in range(m0, m1 + 1):
+        uu = m - 0.5 if wedge else float(m)
+        ang = math.radians(rot + mirror * (start + uu * res))
+        dx, dy = math.cos(ang), math.sin(ang)
+        b = dx * wx + dy * wy
+        disc = b * b - (wx * wx + wy * wy - rr * rr)
+        if disc < 0.0:
+            continue
+        t = b + math.sqrt(disc)
+        if wedge:
+            if m - 1 >= 0:
+                slack = min(slack, rho[m - 1] - t)
+            if m < n_beams:
+                slack = min(slack, rho[m] - t)
+        elif 0 <= m < n_beams:
+            slack = min(slack, rho[m] - t)
+    return slack
+
+
+@nb.njit(cache=True, nogil=True)
+def polygon_slack_m(coords, field, radius_m, px, py, geo, wedge):
+    """poly_slack_one for each polygon: coords (n, V, 2), field (n,) int, radius_m
+    (n_fields, n_beams) rho; geo: rot, mirror, start, res, centre (degrees), fov_lo,
+    fov_hi (beam units) -> (n,) metres."""
+    n_v = coords.shape[1]
+    out = np.empty(coords.shape[0])
+    units = np.empty(n_v + 1)
+    for q in range(coords.shape[0]):
+        out[q] = poly_slack_one(coords[q], n_v, radius_m[field[q]], px, py, geo, wedge, units)
+    return out
+
+
+@nb.njit(cache=True, nogil=True)
+def disk_slack_m(centres, r, field, radius_m, px, py, geo, wedge):
+    """disk_slack_one for disks centres (n, 2), radii r (n,) -> (n,) metres."""
+    out = np.empty(centres.shape[0])
+    for q in range(centres.shape[0]):
+        out[q] = disk_slack_one(
+            centres[q, 0], centres[q, 1], r[q], radius_m[field[q]], px, py, geo, wedge
+        )
     return out
 
 
@@ -184,60 +245,3 @@ def tangent_quads_m(a_m, ra_m, b_m, rb_m) -> tuple[np.ndarray, np.ndarray]:
         axis=1,
     )
     return quad, nested
-
-
-@nb.njit(cache=True, nogil=True)
-def disk_slack_m(centres, r, field, radius_m, px, py, geo, wedge):
-    """Radial slack of disks (centres (n, 2), radii r (n,)) in their fields, exactly:
-    on a disk the distance from P peaks in the centre's direction, elsewhere in a
-    footprint only where its bounding rays leave the disk. -inf outside the field of
-    view or around the scanner."""
-    rot, mirror, start, res, centre, fov_lo, fov_hi = (
-        geo[0],
-        geo[1],
-        geo[2],
-        geo[3],
-        geo[4],
-        geo[5],
-        geo[6],
-    )
-    n_beams = radius_m.shape[1]
-    out = np.empty(centres.shape[0])
-    for q in range(centres.shape[0]):
-        rho = radius_m[field[q]]
-        cx, cy, rr = centres[q, 0], centres[q, 1], r[q]
-        dist = math.hypot(cx - px, cy - py)
-        if dist <= rr:
-            out[q] = -np.inf
-            continue
-        u = _units(px, py, cx, cy, rot, mirror, start, res, centre)
-        half = math.degrees(math.asin(rr / dist)) / res
-        lo, hi = u - half, u + half
-        if lo < fov_lo or hi > fov_hi:
-            out[q] = -np.inf
-            continue
-        slack = np.inf
-        if wedge:
-            for i in range(max(0, math.ceil(u - 0.5)), min(n_beams - 1, math.floor(u + 0.5)) + 1):
-                slack = min(slack, rho[i] - (dist + rr))
-            m0, m1 = math.ceil(lo + 0.5), math.floor(hi + 0.5)
-        else:
-            m0, m1 = math.ceil(lo), math.floor(hi)
-        for m in range(m0, m1 + 1):
-            uu = m - 0.5 if wedge else float(m)
-            ang = math.radians(rot + mirror * (start + uu * res))
-            dx, dy = math.cos(ang), math.sin(ang)
-            wx, wy = cx - px, cy - py
-            b = dx * wx + dy * wy
-            disc = b * b - (wx * wx + wy * wy - rr * rr)
-            if disc < 0.0:
-                continue
-            t = b + math.sqrt(disc)
-            if wedge:
-                for i in (m - 1, m):
-                    if 0 <= i < n_beams:
-                        slack = min(slack, rho[i] - t)
-            elif 0 <= m < n_beams:
-                slack = min(slack, rho[m] - t)
-        out[q] = slack
-    return out

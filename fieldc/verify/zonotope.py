@@ -1,0 +1,200 @@
+"""A second, much tighter enclosure of what a piece sweeps over a cell: first order plus
+a remainder.
+
+In complex notation a point at link-frame position v on link m is
+p(q) = base + sum_{k<m} l_k e^{i phi_k} + v e^{i phi_m}, phi_k = q_0 + ... + q_k. With
+q = c + Delta, |Delta_j| <= h_j and Phi_k = Delta_0 + ... + Delta_k:
+
+    p(q) - p(c) = sum_j Delta_j i (p(c) - J_j(c))
+                  + sum_{k<m} l_k e^{i phi_k(c)} (e^{i Phi_k} - 1 - i Phi_k)
+                  + v e^{i phi_m(c)} (e^{i Phi_m} - 1 - i Phi_m).
+
+The first sum ranges over the zonotope Z(p) = p(c) + sum_j [-h_j, h_j] g_j with
+generators g_j = i (p(c) - J_j(c)); the rest is at most
+e(v) = sum_{k<m} l_k f(H_k) + |v| f(H_m), H_k = h_0 + ... + h_k, with
+f(H) = |e^{iH} - 1 - iH| (it grows with |Phi|). Along a piece from a to b the generators
+are affine, so the piece's points sweep no more than conv(Z(a) u Z(b)) dilated by
+r + max(e(a), e(b)).
+
+That set is a convex polygon (the hull) dilated by a radius rho: exactly the union of
+the disks of radius rho at the hull's corners and the polygon through the tangent points
+(the offset edges), which is how its radial slack is taken; shapely gets the rounded
+polygon with its arcs circumscribed.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from fieldc.verify.swept import disk_slack_one, poly_slack_one
+
+
+def remainder_m(
+    lengths_m: np.ndarray, link: int, norm_v_m: float, halves_rad: np.ndarray
+) -> np.ndarray:
+    """e(v) for a point |v| from its joint on link `link`: (n,) metres."""
+    big_h = np.cumsum(halves_rad, axis=1)[:, : link + 1]
+    f = np.hypot(1.0 - np.cos(big_h), big_h - np.sin(big_h))
+    return f[:, :link] @ lengths_m[:link] + norm_v_m * f[:, link]
+
+
+@nb.njit(cache=True, inline="always")
+def _zonotope_into(cx, cy, joints, q, ng, h, pts, start, gx, gy, ga) -> int:
+    """The 2 ng corners of zonotope p + sum_j [-h_j, h_j] g_j, g_j = i (p - J_j), into
+    pts[start:] (gx, gy, ga: scratch (ng,)); returns how many were written."""
+    sx, sy = cx, cy
+    for j in range(ng):
+        x = -(cy - joints[q, j, 1]) * h[q, j]
+        y = (cx - joints[q, j, 0]) * h[q, j]
+        if y < 0.0 or (y == 0.0 and x < 0.0):
+            x, y = -x, -y
+        gx[j], gy[j], ga[j] = x, y, math.atan2(y, x)
+        sx -= x
+        sy -= y
+    order = np.argsort(ga)
+    k = start
+    x, y = sx, sy
+    for t in range(ng):
+        pts[k, 0], pts[k, 1] = x, y
+        k += 1
+        x += 2.0 * gx[order[t]]
+        y += 2.0 * gy[order[t]]
+    for t in range(ng):
+        pts[k, 0], pts[k, 1] = x, y
+        k += 1
+        x -= 2.0 * gx[order[t]]
+        y -= 2.0 * gy[order[t]]
+    return k - start
+
+
+@nb.njit(cache=True, inline="always")
+def _hull_into(pts, n, out) -> int:
+    """Convex hull (monotone chain, counter-clockwise, no repeated or collinear corners)
+    of pts[:n] into out (room for n + 1); returns the corner count (1 if all coincide)."""
+    idx = np.arange(n)
+    for i in range(1, n):  # insertion sort by (x, y)
+        j = i
+        while j > 0:
+            a, b = idx[j - 1], idx[j]
+            if pts[a, 0] > pts[b, 0] or (pts[a, 0] == pts[b, 0] and pts[a, 1] > pts[b, 1]):
+                idx[j - 1], idx[j] = b, a
+                j -= 1
+            else:
+                break
+    k = 0
+    for t in range(n):
+        p = idx[t]
+        while k >= 2 and _cross(out, k, pts[p, 0], pts[p, 1]) <= 0.0:
+            k -= 1
+        out[k, 0], out[k, 1] = pts[p, 0], pts[p, 1]
+        k += 1
+    lower = k + 1
+    for t in range(n - 2, -1, -1):
+        p = idx[t]
+        while k >= lower and _cross(out, k, pts[p, 0], pts[p, 1]) <= 0.0:
+            k -= 1
+        out[k, 0], out[k, 1] = pts[p, 0], pts[p, 1]
+        k += 1
+    k -= 1  # the last point repeats the first
+    if k == 2 and out[0, 0] == out[1, 0] and out[0, 1] == out[1, 1]:
+        k = 1
+    return max(k, 1)
+
+
+@nb.njit(cache=True, inline="always")
+def _cross(out, k, x, y) -> float:
+    ox, oy = out[k - 2, 0], out[k - 2, 1]
+    ax, ay = out[k - 1, 0], out[k - 1, 1]
+    return (ax - ox) * (y - oy) - (ay - oy) * (x - ox)
+
+
+@nb.njit(cache=True, nogil=True)
+def first_order_hulls(a, b, joints, ng, h):
+    """conv(Z(a) u Z(b)) per cell: a, b (n, 2) piece ends at the centre; joints
+    (n, n_joints + 1, 2); ng = link + 1 generators; h (n, n_joints) radians.
+    Returns corners (n, 4 ng + 1, 2) counter-clockwise (padded by repeating the last) and
+    counts (n,)."""
+    n = a.shape[0]
+    cap = 4 * ng + 1
+    hull = np.empty((n, cap, 2))
+    count = np.empty(n, dtype=np.int64)
+    pts = np.empty((cap, 2))
+    gx, gy, ga = np.empty(ng), np.empty(ng), np.empty(ng)
+    for q in range(n):
+        k = _zonotope_into(a[q, 0], a[q, 1], joints, q, ng, h, pts, 0, gx, gy, ga)
+        k += _zonotope_into(b[q, 0], b[q, 1], joints, q, ng, h, pts, k, gx, gy, ga)
+        c = _hull_into(pts, k, hull[q])
+        for t in range(c, cap):
+            hull[q, t, 0], hull[q, t, 1] = hull[q, c - 1, 0], hull[q, c - 1, 1]
+        count[q] = c
+    return hull, count
+
+
+@nb.njit(cache=True, nogil=True)
+def rounded_polygons(hull, count, rho, segments):
+    """The hull dilated by rho (n,), arcs circumscribed: every arc of angle theta gets
+    ceil(segments * theta / 2 pi) tangent segments with corners at rho / cos(step / 2).
+    Returns (n, segments + cap, 2) corners, padded by repeating the last."""
+    n, cap = hull.shape[0], hull.shape[1]
+    slots = segments + cap
+    out = np.empty((n, slots, 2))
+    two_pi = 2.0 * math.pi
+    for q in range(n):
+        k = count[q]
+        w = 0
+        if k == 1:
+            r = rho[q] / math.cos(math.pi / slots)
+            for t in range(slots):
+                a = two_pi * (t + 0.5) / slots
+                out[q, t, 0] = hull[q, 0, 0] + r * math.cos(a)
+                out[q, t, 1] = hull[q, 0, 1] + r * math.sin(a)
+            continue
+        for v in range(k):
+            prev = (v - 1 + k) % k
+            nxt = (v + 1) % k
+            # outward normals of the edges into and out of corner v (counter-clockwise)
+            a0 = math.atan2(-(hull[q, v, 0] - hull[q, prev, 0]), hull[q, v, 1] - hull[q, prev, 1])
+            a1 = math.atan2(-(hull[q, nxt, 0] - hull[q, v, 0]), hull[q, nxt, 1] - hull[q, v, 1])
+            theta = (a1 - a0) % two_pi
+            m = max(1, math.ceil(segments * theta / two_pi))
+            step = theta / m
+            r = rho[q] / math.cos(0.5 * step)
+            for t in range(m):
+                a = a0 + (t + 0.5) * step
+                out[q, w, 0] = hull[q, v, 0] + r * math.cos(a)
+                out[q, w, 1] = hull[q, v, 1] + r * math.sin(a)
+                w += 1
+        for t in range(w, slots):
+            out[q, t, 0], out[q, t, 1] = out[q, w - 1, 0], out[q, w - 1, 1]
+    return out
+
+
+@nb.njit(cache=True, nogil=True)
+def rounded_slack_m(hull, count, rho, field, radius_m, px, py, geo, wedge):
+    """Exact radial slack of each hull dilated by rho: (n,) metres."""
+    n, cap = hull.shape[0], hull.shape[1]
+    out = np.empty(n)
+    ring = np.empty((2 * cap, 2))
+    units = np.empty(2 * cap + 1)
+    for q in range(n):
+        k = count[q]
+        f = radius_m[field[q]]
+        s = np.inf
+        for v in range(k):
+            s = min(s, disk_slack_one(hull[q, v, 0], hull[q, v, 1], rho[q], f, px, py, geo, wedge))
+        if k >= 2 and s > -np.inf:
+            w = 0
+            for v in range(k):
+                nxt = (v + 1) % k
+                ex, ey = hull[q, nxt, 0] - hull[q, v, 0], hull[q, nxt, 1] - hull[q, v, 1]
+                ln = math.hypot(ex, ey)
+                nx, ny = ey / ln * rho[q], -ex / ln * rho[q]
+                ring[w, 0], ring[w, 1] = hull[q, v, 0] + nx, hull[q, v, 1] + ny
+                ring[w + 1, 0], ring[w + 1, 1] = hull[q, nxt, 0] + nx, hull[q, nxt, 1] + ny
+                w += 2
+            s = min(s, poly_slack_one(ring, w, f, px, py, geo, wedge, units))
+        out[q] = s
+    return out
