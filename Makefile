@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV   ?= .venv
 BIN     = $(VENV)/bin
 
-.PHONY: run test lint type bench clean
+.PHONY: run test lint type bench chromium clean
 
 $(BIN)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -26,6 +26,11 @@ type: $(BIN)/.installed
 
 bench: $(BIN)/.installed
 	$(BIN)/python -m pytest -q -s tests/bench
+
+# Debian's chromium, for the report's browser test (tests/report/test_report_chromium.py
+# skips without it). Needs root and the network, once; not a dependency of `test`.
+chromium:
+	command -v chromium || (apt-get update && apt-get install -y chromium)
 
 clean:
 	rm -rf $(VENV) out

@@ -56,8 +56,8 @@ PROBE = """<script>
   document.body.appendChild(pre);
 })();
 </script>"""
-MIN_INK = 0.01  # share of a figure's pixels its data must change
-MIN_PIXELS = 2000  # and at least this many
+MIN_INK = 0.0002  # share of a figure's pixels its data must change (10 dots pass)
+MIN_PIXELS = 200  # and at least this many (an empty figure changes none)
 
 
 def chromium() -> str | None:
@@ -147,11 +147,19 @@ def measure(html: bytes, workdir: Path, hide_in_both: bool = False) -> tuple[dic
     return facts, drawn
 
 
+@dataclass(frozen=True)
+class Checked:
+    problems: list[str]  # [] when every figure is drawn
+    facts: dict  # the probe's layout (see probe())
+    drawn: list[Drawn]
+
+
 def check_figures_drawn(
     html: bytes, workdir: Path, expected: list[str], hide_in_both: bool = False
-) -> list[str]:
-    """Problems with the figures as the browser draws them; [] when every expected figure
-    is laid out at a readable size and its data visibly changes the page."""
+) -> Checked:
+    """Problems with the figures as the browser draws them; none when every expected
+    figure is laid out at a readable size and its data visibly changes the page.
+    hide_in_both: the negative control (the data hidden in the page looked at, too)."""
     facts, drawn = measure(html, workdir, hide_in_both)
     problems = []
     names = [d.name for d in drawn]
@@ -177,4 +185,4 @@ def check_figures_drawn(
                 )
                 if ew <= 0 or eh <= 0 or not inside:
                     problems.append(f"{d.name}: {el['id']} laid out outside its figure")
-    return problems
+    return Checked(problems, facts, drawn)
