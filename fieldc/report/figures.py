@@ -131,12 +131,17 @@ def _padded(points_m: np.ndarray, pad_m: float) -> np.ndarray:
 
 
 def _grid(n: int, ncols: int, panel_h_in: float) -> tuple[Figure, list]:
+    """n panels on shared axes, tick labels only on the left column and on the lowest
+    panel of each column."""
     cols = min(ncols, n)
     rows = math.ceil(n / cols)
     fig = new_figure(WIDTH_IN, panel_h_in * rows + 0.3)
-    axes = fig.subplots(rows, cols, squeeze=False).ravel()
-    for ax in axes[n:]:
-        ax.set_visible(False)
+    axes = fig.subplots(rows, cols, squeeze=False, sharex=True, sharey=True).ravel()
+    for k, ax in enumerate(axes):
+        if k >= n:
+            ax.set_visible(False)
+            continue
+        ax.tick_params(labelbottom=k + cols >= n, labelleft=k % cols == 0)
     return fig, list(axes[:n])
 
 
@@ -315,8 +320,9 @@ def distances_figure(beams: Beams, distances_mm: np.ndarray, titles: list[str]) 
         ax.set_ylim(0, top)
         ax.set_title(titles[k], color=colours[k])
         ax.tick_params(labelsize=7)
-    for ax in axes[-cols:]:
-        ax.set_xlabel("beam angle [deg]")
+    for k, ax in enumerate(axes):
+        if k + cols >= n:
+            ax.set_xlabel("beam angle [deg]")
     for ax in axes[::cols]:
         ax.set_ylabel("distance [m]")
     return fig

@@ -195,15 +195,23 @@ def fields_table(
             cells,
             f"{int((d > 0).sum())} of {len(d)}",
             _m(cert.get("max_distance_mm", int(d.max())) / 1000.0),
-            None if slack is None else f"{slack:.3f} mm",
+            _slack(slack),
         ]
         if verify_slack_mm is not None:
             v = verify_slack_mm[k] if k < len(verify_slack_mm) else None
-            row.append(None if v is None else f"{float(v):.3f} mm")
+            row.append(_slack(v))
         area = cert.get("area_m2")
         row.append(None if area is None else f"{area:.3f} m²")
         rows.append(row)
     return table(header, rows, numeric)
+
+
+def _slack(value_mm: float | None) -> object:
+    """Slack in mm; negative (the field is short of its requirement) in red."""
+    if value_mm is None:
+        return None
+    text = f"{float(value_mm):.3f} mm"
+    return span("bad", text) if value_mm < 0 else text
 
 
 def certificate_table(certificate_doc: dict) -> Html:
@@ -227,11 +235,18 @@ def certificate_table(certificate_doc: dict) -> Html:
 STATUS_CLASS = {"ok": "ok", "measured": "ok", "failed": "bad", "not proved": "bad"}
 
 
-def verify_table(verify_doc: dict) -> Html:
+def verify_table(verify_doc: dict, certificate_doc: dict) -> Html:
     ok = verify_doc.get("ok")
+    method = verify_doc.get("method")
+    certified = certificate_doc.get("method")
     rows: list[tuple[str, object]] = [
         ("result", span("ok", "every check holds") if ok else span("bad", "not verified")),
-        ("method verified", verify_doc.get("method")),
+        (
+            "method verified",
+            method
+            if method == certified
+            else span("warn", f"{method} (the certificate says {certified}: verify.json is stale)"),
+        ),
     ]
     for name, status in (verify_doc.get("checks") or {}).items():
         shown = "measured" if name == "tightness" and status == "ok" else str(status)

@@ -43,17 +43,14 @@ def test_figures_are_drawn(builds, tmp_path, name, expected):
 
 
 def test_check_fails_when_figures_are_not_drawn(builds, tmp_path):
-    """The negative control: the same page with the figures' data hidden, and with one
-    figure removed, must fail the check."""
-    html = render_report(builds["onejoint"])
-    hidden = check_figures_drawn(html, tmp_path / "hidden", FIGURES, hide_in_both=True).problems
-    assert sorted(p.split(":")[0] for p in hidden) == sorted(FIGURES)
-    assert all("not drawn" in p for p in hidden)
-    text = html.decode()
-    start = text.index(
-        '<svg xmlns:xlink="http://www.w3.org/1999/xlink" class="figure" data-figure="fig-lookup"'
-    )
+    """The negative control: the same page with one figure removed and the data of the
+    others hidden must fail the check for every figure."""
+    text = render_report(builds["onejoint"]).decode()
+    start = text.index('data-figure="fig-lookup"')
+    start = text.rindex("<svg", 0, start)
     end = text.index("</svg>", start) + len("</svg>")
-    without = (text[:start] + text[end:]).encode()
-    missing = check_figures_drawn(without, tmp_path / "missing", FIGURES).problems
-    assert missing == ["fig-lookup: not on the page"]
+    damaged = (text[:start] + text[end:]).encode()
+    problems = check_figures_drawn(damaged, tmp_path, FIGURES, hide_in_both=True).problems
+    assert problems[0] == "fig-lookup: not on the page"
+    assert sorted(p.split(":")[0] for p in problems[1:]) == sorted(FIGURES[:-1])
+    assert all(p.endswith("not drawn") for p in problems[1:])

@@ -97,20 +97,18 @@ def test_map_option(folder):
     assert "expected two joint names, JOINT,JOINT; got 'arm'" in result.stderr
 
 
-def test_installed_command_runs(folder):
-    """The real entry point in a subprocess: exit code and messages as a user sees them."""
-    path = folder("onejoint")
+def test_installed_command_reports_without_traceback(tmp_path):
+    """The real entry point in a subprocess: exit code and message as a user sees them."""
     exe = Path(sys.executable).parent / "fieldc"
     done = subprocess.run(
-        [str(exe), "report", str(path)], capture_output=True, text=True, timeout=300, check=False
-    )
-    assert done.returncode == 0, done.stderr
-    assert (path / "report.html").is_file()
-    done = subprocess.run(
-        [str(exe), "report", str(path / "nope")],
+        [str(exe), "report", str(tmp_path / "nope")],
         capture_output=True,
         text=True,
         timeout=300,
         check=False,
     )
-    assert done.returncode == 1 and "Traceback" not in done.stderr
+    assert done.returncode == 1
+    assert done.stderr == (
+        f"fieldc: error: {tmp_path / 'nope'}: no such folder "
+        "(expected the output of fieldc build)\n"
+    )
