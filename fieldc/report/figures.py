@@ -158,10 +158,9 @@ def machine_figure(
     """
     chains = joint_positions_m(machine.arm, cells.centres_deg[traces])
     bodies = scene.arm_outlines_m(machine, cells.centres_deg[poses], machine.fields.margin_m)
-    everything = np.vstack(
-        [chains.reshape(-1, 2), beams.position_m[None], [machine.arm.base_m]]
-        + [p for pose in bodies for p in pose]
-    )
+    parts: list[np.ndarray] = [chains.reshape(-1, 2), beams.position_m[None]]
+    parts += [np.array([machine.arm.base_m]), *(p for pose in bodies for p in pose)]
+    everything = np.vstack(parts)
     fig = new_figure(WIDTH_IN, _height_in(_padded(everything, 0.6), WIDTH_IN - 2.4, 0.5))
     ax = fig.add_subplot()
     lines = LineCollection(list(chains), colors="#4a78b0", linewidths=0.4, alpha=0.25, zorder=1)
@@ -367,6 +366,7 @@ def lookup_figure(
             ax.set_title(", ".join(held), fontsize=8.5)
         ax.set_xlabel(f"{cells.names[a]} [deg]")
         ax.grid(False)
+    assert mesh is not None, "a lookup map has at least one panel"
     bar = fig.colorbar(mesh, ax=list(axes), ticks=np.arange(n_fields), shrink=0.9)
     bar.set_label("field")
     return fig

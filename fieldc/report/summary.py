@@ -107,8 +107,7 @@ def verification(
         paragraph(
             Html(f"The latest result of {code('fieldc verify')} on this folder (verify.json).")
         ),
-        tables.verify_table(verify_doc, certificate_doc),
-        key_values([("tightness", tightness(verify_doc))]),
+        tables.verify_table(verify_doc, certificate_doc, [("tightness", tightness(verify_doc))]),
     ]
     found = tables.found_table(verify_doc)
     if found is not None:

@@ -4,6 +4,8 @@ as the certificate rounded it), never recomputed differently."""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from fieldc.machine import Machine
@@ -235,7 +237,9 @@ def certificate_table(certificate_doc: dict) -> Html:
 STATUS_CLASS = {"ok": "ok", "measured": "ok", "failed": "bad", "not proved": "bad"}
 
 
-def verify_table(verify_doc: dict, certificate_doc: dict) -> Html:
+def verify_table(
+    verify_doc: dict, certificate_doc: dict, extra: Sequence[tuple[str, object]] = ()
+) -> Html:
     ok = verify_doc.get("ok")
     method = verify_doc.get("method")
     certified = certificate_doc.get("method")
@@ -256,7 +260,7 @@ def verify_table(verify_doc: dict, certificate_doc: dict) -> Html:
         rows.append(("time", f"{seconds:.1f} s"))
     for w in verify_doc.get("warnings") or []:
         rows.append(("warning", span("warn", w)))
-    return key_values(rows)
+    return key_values(rows + list(extra))
 
 
 def found_table(verify_doc: dict) -> Html | None:
