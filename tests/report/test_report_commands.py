@@ -112,3 +112,13 @@ def test_installed_command_reports_without_traceback(tmp_path):
         f"fieldc: error: {tmp_path / 'nope'}: no such folder "
         "(expected the output of fieldc build)\n"
     )
+
+
+def test_same_bytes_in_another_process(folder):
+    """Same folder, same bytes, whatever the process's hash seed (set and dict order)."""
+    path = folder("tiny3_paper")
+    exe = Path(sys.executable).parent / "fieldc"
+    env = dict(os.environ, PYTHONHASHSEED="12345")
+    done = subprocess.run([str(exe), "report", str(path), "-q"], env=env, timeout=300, check=False)
+    assert done.returncode == 0
+    assert (path / "report.html").read_bytes() == render_report(path)
