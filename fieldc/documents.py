@@ -128,11 +128,21 @@ def certificate_doc(state, hashes: dict[str, str]) -> dict:
 
 
 def build_documents(state) -> dict[str, bytes]:
+    from fieldc.sick.telegrams import render_cola_file
+
+    fields = fields_doc(state)
     files: dict[str, bytes] = {
         "machine.yaml": state.source_bytes,
-        "fields.json": dumps(fields_doc(state)),
-        "lookup.json": dumps(lookup_doc(state)),
+        "fields.json": dumps(fields),
+        "lookup.json": dumps(lookup := lookup_doc(state)),
+        "fields.cola": render_cola_file(fields).encode(),
     }
     hashes = {name: sha256(files[name]) for name in ("machine.yaml", "fields.json", "lookup.json")}
-    files["certificate.json"] = dumps(certificate_doc(state, hashes))
+    certificate = certificate_doc(state, hashes)
+    files["certificate.json"] = dumps(certificate)
+    from fieldc.report import render_report_from_docs
+
+    files["report.html"] = render_report_from_docs(
+        state.machine, fields, lookup, certificate, None, file_bytes=files
+    )
     return files

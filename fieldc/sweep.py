@@ -23,6 +23,10 @@ import math
 import numba as nb
 import numpy as np
 
+from fieldc.footprint import beam_of_point, beam_range, device_span, in_view, wrap
+
+NONE = -1.0
+
 MAX_HULL = 64  # vertices of the hull of two zonotopes with up to 15 generators each
 
 
@@ -78,28 +82,7 @@ def zonotope_hull(ax, ay, bx, by, na, nb_, m, jx, jy, h, lengths, sc, hx, hy):
             count += 1
             vx -= 2.0 * gx[j]
             vy -= 2.0 * gy[j]
-    # sort the 4n points by (x, y): insertion sort, n is small
-    for i in range(1, count):
-        x, y = px_[i], py_[i]
-        k = i
-        while k > 0 and (px_[k - 1] > x or (px_[k - 1] == x and py_[k - 1] > y)):
-            px_[k], py_[k] = px_[k - 1], py_[k - 1]
-            k -= 1
-        px_[k], py_[k] = x, y
-    # monotone chain
-    k = 0
-    for i in range(count):
-        while k >= 2 and _cross(hx[k - 2], hy[k - 2], hx[k - 1], hy[k - 1], px_[i], py_[i]) <= 0:
-            k -= 1
-        hx[k], hy[k] = px_[i], py_[i]
-        k += 1
-    low = k + 1
-    for i in range(count - 2, -1, -1):
-        while k >= low and _cross(hx[k - 2], hy[k - 2], hx[k - 1], hy[k - 1], px_[i], py_[i]) <= 0:
-            k -= 1
-        hx[k], hy[k] = px_[i], py_[i]
-        k += 1
-    k = max(1, k - 1)  # the last point repeats the first
+    k = _chain(px_, py_, count, hx, hy)
     return k, max(ea, eb)
 
 
@@ -158,6 +141,100 @@ def hull_contains(px, py, hx, hy, nh, r) -> bool:
             if math.hypot(hx[k] + t * sx - px, hy[k] + t * sy - py) <= r:
                 return True
     return False
+
+
+@nb.njit(cache=True)
+def hull_span(hx, hy, nh, r, geo):
+    """Device-angle interval of the dilated hull seen from P (P outside it)."""
+    px, py = geo[0], geo[1]
+    a0 = math.atan2(hy[0] - py, hx[0] - px)
+    lo, hi = 0.0, 0.0
+    for k in range(nh):
+        bk = math.asin(min(1.0, r / math.hypot(hx[k] - px, hy[k] - py)))
+        rel = wrap(math.atan2(hy[k] - py, hx[k] - px) - a0)
+        if k == 0 or rel - bk < lo:
+            lo = rel - bk
+        if k == 0 or rel + bk > hi:
+            hi = rel + bk
+    return device_span(a0, lo, hi, geo)
+
+
+@nb.njit(cache=True)
+def hull_beams_into(hx, hy, nh, r, i0, i1, geo, ub, uc, cand, out):
+    """out[i] = the dilated hull's largest distance from P within beam i's footprint for
+    i0 <= i <= i1 (NONE where it misses). cand: (n_beams,) all NONE on entry and exit."""
+    px, py = geo[0], geo[1]
+    if geo[7]:
+        for k in range(nh):
+            dk = math.hypot(hx[k] - px, hy[k] - py)
+            if dk > 0.0:
+                ik = beam_of_point(hx[k], hy[k], geo)
+                if i0 <= ik <= i1 and dk + r > cand[ik]:
+                    cand[ik] = dk + r
+        prev = hull_ray_far(px, py, ub[i0, 0], ub[i0, 1], hx, hy, nh, r)
+        for i in range(i0, i1 + 1):
+            nxt = hull_ray_far(px, py, ub[i + 1, 0], ub[i + 1, 1], hx, hy, nh, r)
+            out[i] = max(prev, nxt, cand[i])
+            cand[i] = NONE
+            prev = nxt
+    else:
+        for i in range(i0, i1 + 1):
+            out[i] = hull_ray_far(px, py, uc[i, 0], uc[i, 1], hx, hy, nh, r)
+
+
+@nb.njit(cache=True)
+def _chain(px_, py_, n, hx, hy):
+    """Convex hull of the first n points (sorted in place by x, then y; insertion sort,
+    n is small) into hx, hy counter-clockwise (monotone chain); returns its size."""
+    for i in range(1, n):
+        a, b = px_[i], py_[i]
+        k = i
+        while k > 0 and (px_[k - 1] > a or (px_[k - 1] == a and py_[k - 1] > b)):
+            px_[k], py_[k] = px_[k - 1], py_[k - 1]
+            k -= 1
+        px_[k], py_[k] = a, b
+    k = 0
+    for i in range(n):
+        while k >= 2 and _cross(hx[k - 2], hy[k - 2], hx[k - 1], hy[k - 1], px_[i], py_[i]) <= 0:
+            k -= 1
+        hx[k], hy[k] = px_[i], py_[i]
+        k += 1
+    low = k + 1
+    for i in range(n - 2, -1, -1):
+        while k >= low and _cross(hx[k - 2], hy[k - 2], hx[k - 1], hy[k - 1], px_[i], py_[i]) <= 0:
+            k -= 1
+        hx[k], hy[k] = px_[i], py_[i]
+        k += 1
+    return max(1, k - 1)  # the last point repeats the first
+
+
+@nb.njit(cache=True)
+def _requirements(x, y, r, geo, ub, uc):
+    n = geo[4]
+    out = np.full(n, NONE)
+    cand = np.full(n, NONE)
+    hx = np.empty(2 * len(x) + 2)
+    hy = np.empty(2 * len(x) + 2)
+    nh = _chain(x.copy(), y.copy(), len(x), hx, hy)
+    if hull_contains(geo[0], geo[1], hx, hy, nh, r):
+        return out, True, False
+    dlo, dhi = hull_span(hx, hy, nh, r, geo)
+    i0, i1 = beam_range(dlo, dhi, geo)
+    if i1 >= i0:
+        hull_beams_into(hx, hy, nh, r, i0, i1, geo, ub, uc, cand, out)
+    return out, False, in_view(dlo, dhi, geo)
+
+
+def requirements(points, r: float, beams):
+    """Per-beam requirement of the convex hull of points (k, 2) dilated by r (for tests
+    and tools): (distances (n_beams,) metres, NONE where missed; scanner inside?; in view?)."""
+    from fieldc.envelope import geo_of
+
+    geo, ub, uc = geo_of(beams)
+    pts = np.asarray(points, dtype=np.float64)
+    return _requirements(
+        np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1]), float(r), geo, ub, uc
+    )
 
 
 @nb.njit(cache=True)

@@ -1,0 +1,161 @@
+"""The exact per-beam maximum distance of a tapered capsule (DESIGN section 5).
+
+For a tapered capsule S (the convex hull of disks A and B) and a beam's footprint W, the
+largest distance from the scanner P of S within W is the largest of: the far
+intersections of W's bounding rays with S (two disks and two tangent segments); and
+|A-P| + r_A (likewise B) when A's direction lies in W. On an arc the distance peaks at
+the centre's direction, on a segment only at its ends, so nothing else can be larger.
+With the `ray` footprint only the beam's own ray counts.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from fieldc.footprint import beam_of_point, beam_range, device_span, in_view, wrap
+
+NONE = -1.0  # requirement of a beam that sees nothing
+
+
+@nb.njit(cache=True, inline="always")
+def ray_far(px, py, ux, uy, ax, ay, ra, bx, by, rb, tang, tx) -> float:
+    """Far intersection distance along the ray P + t u (t >= 0) with the tapered capsule;
+    NONE if it misses. tx: (8,) tangent segment ends (q0x q0y q1x q1y for two segments)."""
+    best = NONE
+    wx, wy = ax - px, ay - py
+    b = ux * wx + uy * wy
+    disc = b * b - (wx * wx + wy * wy - ra * ra)
+    if disc >= 0.0:
+        t = b + math.sqrt(disc)
+        if t >= 0.0 and t > best:
+            best = t
+    wx, wy = bx - px, by - py
+    b = ux * wx + uy * wy
+    disc = b * b - (wx * wx + wy * wy - rb * rb)
+    if disc >= 0.0:
+        t = b + math.sqrt(disc)
+        if t >= 0.0 and t > best:
+            best = t
+    if tang:
+        for k in range(2):
+            q0x, q0y, q1x, q1y = tx[4 * k], tx[4 * k + 1], tx[4 * k + 2], tx[4 * k + 3]
+            ex, ey = q1x - q0x, q1y - q0y
+            den = ux * ey - uy * ex
+            if den != 0.0:
+                dx, dy = q0x - px, q0y - py
+                t = (dx * ey - dy * ex) / den
+                s = (dx * uy - dy * ux) / den
+                if 0.0 <= s <= 1.0 and t >= 0.0 and t > best:
+                    best = t
+    return best
+
+
+@nb.njit(cache=True)
+def setup(ax, ay, ra, bx, by, rb, px, py, tx):
+    """Outer tangent segments into tx; returns (tangents exist, P inside S, distance from
+    P to S (0 inside))."""
+    ex, ey = bx - ax, by - ay
+    d = math.hypot(ex, ey)
+    tang = d > abs(ra - rb) and d > 0.0
+    if tang:
+        ex /= d
+        ey /= d
+        cg = (ra - rb) / d
+        sg = math.sqrt(max(0.0, 1.0 - cg * cg))
+        for k in range(2):
+            sgn = 1.0 if k == 0 else -1.0
+            nx = cg * ex - sgn * sg * ey
+            ny = cg * ey + sgn * sg * ex
+            tx[4 * k] = ax + ra * nx
+            tx[4 * k + 1] = ay + ra * ny
+            tx[4 * k + 2] = bx + rb * nx
+            tx[4 * k + 3] = by + rb * ny
+    dist = min(math.hypot(ax - px, ay - py) - ra, math.hypot(bx - px, by - py) - rb)
+    inside = dist <= 0.0
+    if tang:
+        pos = 0
+        neg = 0
+        for k in range(2):
+            q0x, q0y, q1x, q1y = tx[4 * k], tx[4 * k + 1], tx[4 * k + 2], tx[4 * k + 3]
+            sx, sy = q1x - q0x, q1y - q0y
+            ll = sx * sx + sy * sy
+            t = ((px - q0x) * sx + (py - q0y) * sy) / ll if ll > 0.0 else 0.0
+            t = min(1.0, max(0.0, t))
+            dist = min(dist, math.hypot(q0x + t * sx - px, q0y + t * sy - py))
+        # inside the convex quadrilateral T1a T1b T2b T2a?
+        qx = (tx[0], tx[2], tx[6], tx[4])
+        qy = (tx[1], tx[3], tx[7], tx[5])
+        for k in range(4):
+            k1 = (k + 1) % 4
+            cr = (qx[k1] - qx[k]) * (py - qy[k]) - (qy[k1] - qy[k]) * (px - qx[k])
+            if cr > 0.0:
+                pos += 1
+            elif cr < 0.0:
+                neg += 1
+        if pos == 0 or neg == 0:
+            inside = True
+    return tang, inside, max(0.0, dist)
+
+
+@nb.njit(cache=True)
+def span(ax, ay, ra, bx, by, rb, geo):
+    """Device-angle interval of the capsule seen from P (P outside the capsule)."""
+    px, py = geo[0], geo[1]
+    da = math.hypot(ax - px, ay - py)
+    db = math.hypot(bx - px, by - py)
+    aa = math.atan2(ay - py, ax - px)
+    ab = math.atan2(by - py, bx - px)
+    ba = math.asin(min(1.0, ra / da))
+    bb = math.asin(min(1.0, rb / db))
+    dab = wrap(ab - aa)
+    return device_span(aa, min(-ba, dab - bb), max(ba, dab + bb), geo)
+
+
+@nb.njit(cache=True)
+def beams_into(ax, ay, ra, bx, by, rb, tang, tx, i0, i1, geo, ub, uc, out):
+    """out[i] = the capsule's largest distance from P within beam i's footprint, for
+    i0 <= i <= i1 (NONE where it misses)."""
+    px, py = geo[0], geo[1]
+    if geo[7]:
+        ia = beam_of_point(ax, ay, geo) if (ax != px or ay != py) else -10
+        ib = beam_of_point(bx, by, geo) if (bx != px or by != py) else -10
+        prev = ray_far(px, py, ub[i0, 0], ub[i0, 1], ax, ay, ra, bx, by, rb, tang, tx)
+        for i in range(i0, i1 + 1):
+            nxt = ray_far(px, py, ub[i + 1, 0], ub[i + 1, 1], ax, ay, ra, bx, by, rb, tang, tx)
+            v = max(prev, nxt)
+            if i == ia:
+                v = max(v, math.hypot(ax - px, ay - py) + ra)
+            if i == ib:
+                v = max(v, math.hypot(bx - px, by - py) + rb)
+            out[i] = v
+            prev = nxt
+    else:
+        for i in range(i0, i1 + 1):
+            out[i] = ray_far(px, py, uc[i, 0], uc[i, 1], ax, ay, ra, bx, by, rb, tang, tx)
+
+
+@nb.njit(cache=True)
+def _requirements(ax, ay, ra, bx, by, rb, geo, ub, uc):
+    out = np.full(geo[4], NONE)
+    tx = np.empty(8)
+    tang, inside, _ = setup(ax, ay, ra, bx, by, rb, geo[0], geo[1], tx)
+    if inside:
+        return out, True, False
+    dlo, dhi = span(ax, ay, ra, bx, by, rb, geo)
+    i0, i1 = beam_range(dlo, dhi, geo)
+    if i1 >= i0:
+        beams_into(ax, ay, ra, bx, by, rb, tang, tx, i0, i1, geo, ub, uc, out)
+    return out, False, in_view(dlo, dhi, geo)
+
+
+def requirements(a, ra: float, b, rb: float, beams):
+    """One tapered capsule's per-beam requirement (for tests and tools): returns
+    (distances (n_beams,) metres with NONE where missed, scanner inside?, in view?)."""
+    from fieldc.envelope import geo_of
+
+    geo, ub, uc = geo_of(beams)
+    return _requirements(float(a[0]), float(a[1]), float(ra), float(b[0]), float(b[1]),
+                         float(rb), geo, ub, uc)
