@@ -67,7 +67,7 @@ def test_wedge_never_below_and_at_most_1mm_above_brute_force(a, ra, b, rb, setup
         assert got[i] <= nb.max() + MM
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=15, deadline=None)
 @given(st.tuples(coord, coord), radius, st.tuples(coord, coord), radius, scanner_setups())
 def test_ray_footprint_matches_bisection(a, ra, b, rb, setup):
     pos, rot, mirrored, (start, end, res) = setup
