@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba as nb
 import numpy as np
 
 from fieldc.machine import Machine
@@ -191,3 +192,41 @@ def motion_bound_m(
         dist = np.hypot(*(points_m[:, moves] - joints_m[:, j, None]).transpose(2, 0, 1))
         out[:, moves] += ch[:, j, None] * dist
     return out
+
+
+@nb.njit(cache=True, parallel=True)
+def _segments(angles_deg, base, lengths, link, va, vb):
+    n, n_joints = angles_deg.shape
+    out = np.empty((n, link.shape[0], 4))
+    for q in nb.prange(n):
+        jx = np.empty(n_joints + 1)
+        jy = np.empty(n_joints + 1)
+        cs = np.empty(n_joints)
+        sn = np.empty(n_joints)
+        jx[0], jy[0] = base[0], base[1]
+        phi = 0.0
+        for j in range(n_joints):
+            phi += math.radians(angles_deg[q, j])
+            cs[j], sn[j] = math.cos(phi), math.sin(phi)
+            jx[j + 1] = jx[j] + lengths[j] * cs[j]
+            jy[j + 1] = jy[j] + lengths[j] * sn[j]
+        for s in range(link.shape[0]):
+            m = link[s]
+            out[q, s, 0] = jx[m] + cs[m] * va[s, 0] - sn[m] * va[s, 1]
+            out[q, s, 1] = jy[m] + sn[m] * va[s, 0] + cs[m] * va[s, 1]
+            out[q, s, 2] = jx[m] + cs[m] * vb[s, 0] - sn[m] * vb[s, 1]
+            out[q, s, 3] = jy[m] + sn[m] * vb[s, 0] + cs[m] * vb[s, 1]
+    return out
+
+
+def segments_m(chain: Chain, pieces: Pieces, angles_deg: np.ndarray) -> np.ndarray:
+    """Plane piece ends at poses angles_deg (n, n_joints): (n, S, 4) ax ay bx by, metres
+    (eq. 1, as Chain.frames and to_plane, in one pass)."""
+    return _segments(
+        np.ascontiguousarray(angles_deg, dtype=np.float64),
+        chain.base_m,
+        chain.lengths_m,
+        pieces.link,
+        pieces.va_m,
+        pieces.vb_m,
+    )

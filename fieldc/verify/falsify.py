@@ -48,19 +48,28 @@ def corner_tests(setup: Setup) -> tuple[np.ndarray, np.ndarray]:
     """Every distinct (grid point, field of a cell having that corner):
     poses (k, n_joints) degrees, fields (k,)."""
     counts = setup.build.counts
+    n_joints = len(counts)
     grid_shape = tuple(c + 1 for c in counts)
-    field = setup.build.field_of_cell.reshape(counts)
-    n_fields = setup.build.n_fields
-    keys = []
-    for offset in itertools.product((0, 1), repeat=len(counts)):
-        idx = np.indices(counts).reshape(len(counts), -1)
-        flat = np.ravel_multi_index(tuple(idx + np.array(offset)[:, None]), grid_shape)
-        keys.append(flat * n_fields + field.ravel())
-    key = np.unique(np.concatenate(keys))
-    point, f = np.divmod(key, n_fields)
+    padded = np.pad(
+        setup.build.field_of_cell.reshape(counts).astype(np.int16), 1, constant_values=-1
+    )
+    # for grid point g and corner offset o, the cell g - o (or -1 outside the grid)
+    around = np.stack(
+        [
+            padded[
+                tuple(slice(1 - o, 1 - o + n) for o, n in zip(offset, grid_shape, strict=True))
+            ].ravel()
+            for offset in itertools.product((0, 1), repeat=n_joints)
+        ],
+        axis=1,
+    )
+    around.sort(axis=1)
+    fresh = np.ones(around.shape, dtype=bool)
+    fresh[:, 1:] = around[:, 1:] != around[:, :-1]
+    point, slot = np.nonzero(fresh & (around >= 0))
     gidx = np.unravel_index(point, grid_shape)
     poses = np.stack([e[g] for e, g in zip(setup.edges_deg, gidx, strict=True)], axis=1)
-    return poses, f.astype(np.int64)
+    return poses, around[point, slot].astype(np.int64)
 
 
 def falsify(setup: Setup, samples: int, rng: np.random.Generator, advance=None) -> FalsifyResult:

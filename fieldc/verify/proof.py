@@ -52,7 +52,7 @@ MAX_SUB_CELLS = 3_000_000  # sub-cells examined below the lookup cells, in all
 CHUNK = 8192  # cells per work unit
 MIN_RADIUS_M = 1e-6  # keeps every polygon two-dimensional
 EXCESS_EPS_M = 1e-9  # a pose is uncovered when it reaches this far beyond its field
-DISAGREE_M = 1e-9  # exact slack below -this for a shape shapely places: a bug
+DISPUTE_M = 0.005  # shapely's resolution: farther inside than this it must agree
 MAX_REPORTED = 20
 
 
@@ -94,11 +94,12 @@ class _Evaluator:
     """Checks batches of (sub-)cells link by link.
 
     run(...) -> ok (n, n_joints) bool and slack_m (n, n_joints) per link (links not asked
-    for: True / inf). A link is placed when the exact radial slack of all its shapes is
-    >= 0. Shapely checks the circumscribed polygons in the inscribed regions on the side:
-    counts["shapely"] shapes it places too, counts["exact_only"] it cannot place (within
-    its resolution: a shape closer to its field's edge than the polygons' excess), and
-    counts["disagree"] it places although the exact slack is negative (a bug: reported).
+    for: True / inf). A piece is placed when the exact radial slack of one of its
+    enclosures is >= 0 and shapely, given that enclosure's circumscribed polygon and the
+    field's inscribed region, agrees; or, where shapely cannot place it, when it lies
+    within DISPUTE_M of the field's edge (closer than shapely can resolve). Counts:
+    shapes, placed (by the exact check), shapely (confirmed), exact_only (within
+    DISPUTE_M, shapely unable), disputed (farther in, shapely disagrees: not placed).
     """
 
     def __init__(self, setup: Setup):
@@ -106,7 +107,7 @@ class _Evaluator:
         self.geo = _geo(setup)
         self.pos = (float(setup.beams.position_m[0]), float(setup.beams.position_m[1]))
         self.links = setup.chain.n_joints
-        self.counts = {"shapes": 0, "shapely": 0, "exact_only": 0, "disagree": 0}
+        self.counts = {"shapes": 0, "placed": 0, "shapely": 0, "exact_only": 0, "disputed": 0}
         self.workers = max(1, min(4, os.cpu_count() or 1))
         self.pool = ThreadPoolExecutor(max_workers=self.workers)
         self._local = threading.local()
@@ -142,77 +143,187 @@ class _Evaluator:
     def _chunk(self, centres_deg, halves_deg, field, links):
         s = self.s
         n = len(field)
-        h_rad = np.radians(halves_deg)
-        lengths = s.chain.lengths_m
-        joints, phi = s.chain.frames(centres_deg)
-        ok = np.ones((n, self.links), dtype=bool)
-        slack = np.full((n, self.links), np.inf)
-        counts = dict.fromkeys(self.counts, 0)
-        px, py = self.pos
         regions = getattr(self._local, "regions", None)
         if regions is None:
             regions = self._local.regions = s.regions.copy()
-        rho = regions.radius_m
-        wedge = s.beams.wedge
-
-        def record(m: int, alternatives: list[tuple[np.ndarray, np.ndarray]]) -> None:
-            """alternatives: (polygon corners for shapely, exact slack) of enclosures of
-            the same swept set: one that fits is enough."""
-            placed = np.zeros(n, dtype=bool)
-            exact = np.full(n, -np.inf)
-            for coords, ex in alternatives:
-                placed |= regions.holds(shapely.polygons(coords), field)
-                exact = np.maximum(exact, ex)
-            counts["shapes"] += n
-            counts["shapely"] += int((placed & (exact >= 0.0)).sum())
-            counts["exact_only"] += int((~placed & (exact >= 0.0)).sum())
-            counts["disagree"] += int((placed & (exact < -DISAGREE_M)).sum())
-            ok[:, m] &= exact >= 0.0
-            slack[:, m] = np.minimum(slack[:, m], exact)
-
-        pc = s.pieces
+        joints, phi = s.chain.frames(centres_deg)
+        cx = _Context(s, regions, self.geo, self.pos, joints, phi, np.radians(halves_deg), field)
+        ok = np.ones((n, self.links), dtype=bool)
+        slack = np.full((n, self.links), np.inf)
+        all_rows = np.arange(n)
         for m in links:
-            pieces = np.flatnonzero(pc.link == m)
-            if len(pieces):
-                link = pc.link[pieces]
-                a = to_plane(joints, phi, link, pc.va_m[pieces])
-                b = to_plane(joints, phi, link, pc.vb_m[pieces])
-                da = motion_bound_m(a, joints, link, h_rad)
-                db = motion_bound_m(b, joints, link, h_rad)
-                for t, p in enumerate(pieces):
-                    at, bt = np.ascontiguousarray(a[:, t]), np.ascontiguousarray(b[:, t])
-                    # enclosure 1: the tapered capsule of the motion bound
-                    ra = np.maximum(pc.radius_m[p] + da[:, t], MIN_RADIUS_M)
-                    rb = np.maximum(pc.radius_m[p] + db[:, t], MIN_RADIUS_M)
-                    quad, nested = tangent_quads_m(at, ra, bt, rb)
-                    exact = np.minimum(
-                        disk_slack_m(at, ra, field, rho, px, py, self.geo, wedge),
-                        disk_slack_m(bt, rb, field, rho, px, py, self.geo, wedge),
-                    )
-                    q = polygon_slack_m(quad, field, rho, px, py, self.geo, wedge)
-                    exact = np.minimum(exact, np.where(nested, np.inf, q))
-                    caps = (tapered_capsules_m(at, ra, bt, rb), exact)
-                    # enclosure 2: first order plus remainder
-                    e = np.maximum(
-                        remainder_m(lengths, m, float(np.hypot(*pc.va_m[p])), h_rad),
-                        remainder_m(lengths, m, float(np.hypot(*pc.vb_m[p])), h_rad),
-                    )
-                    rho_z = np.maximum(pc.radius_m[p] + e, MIN_RADIUS_M)
-                    hull, count = first_order_hulls(at, bt, joints, m + 1, h_rad)
-                    zono = (
-                        rounded_polygons(hull, count, rho_z, SEGMENTS),
-                        rounded_slack_m(hull, count, rho_z, field, rho, px, py, self.geo, wedge),
-                    )
-                    record(m, [caps, zono])
-            for ol in s.outlines:
-                if ol.link != m:
-                    continue
-                k = len(ol.vertices_m)
-                coords = np.ascontiguousarray(
-                    to_plane(joints, phi, np.full(k, ol.link), ol.vertices_m)
+            ok[:, m], slack[:, m] = cx.link(m, all_rows)
+        return ok, slack, cx.counts
+
+
+class _Context:
+    """One chunk of cells: their centre kinematics and half-widths, and the checks."""
+
+    def __init__(self, s: Setup, regions, geo, pos, joints, phi, h_rad, field):
+        self.s, self.regions, self.geo = s, regions, geo
+        self.px, self.py = pos
+        self.joints, self.phi, self.h, self.field = joints, phi, h_rad, field
+        self.counts = {"shapes": 0, "placed": 0, "shapely": 0, "exact_only": 0, "disputed": 0}
+
+    def slack_args(self, rows):
+        return (
+            self.field[rows],
+            self.regions.radius_m,
+            self.px,
+            self.py,
+            self.geo,
+            self.s.beams.wedge,
+        )
+
+    def judge(self, rows, exact, polygon_of):
+        """exact: (len(rows),) the best exact slack of one shape's enclosures;
+        polygon_of(sub) -> shapely polygons of the enclosure that gave it (sub indexes
+        rows). A shape shapely cannot place counts only within DISPUTE_M of its field's
+        edge (shapely's resolution); farther in, it is disputed and not placed.
+        Returns ok, slack (len(rows),)."""
+        accepted = exact >= 0.0
+        sub = np.flatnonzero(accepted)
+        placed = np.zeros(len(rows), dtype=bool)
+        if len(sub):
+            placed[sub] = self.regions.holds(polygon_of(sub), self.field[rows[sub]])
+        alone = accepted & ~placed
+        disputed = alone & (exact >= DISPUTE_M)
+        c = self.counts
+        c["shapes"] += len(rows)
+        c["placed"] += int(accepted.sum())
+        c["shapely"] += int(placed.sum())
+        c["exact_only"] += int((alone & ~disputed).sum())
+        c["disputed"] += int(disputed.sum())
+        return accepted & ~disputed, np.where(disputed, -np.inf, exact)
+
+    def link(self, m: int, rows):
+        """Verdict and slack of link m for the cells rows: a convex outline is tried
+        whole first; what does not fit is tried piece by piece."""
+        s = self.s
+        outline = next((o for o in s.outlines if o.link == m), None)
+        if outline is None:
+            return self.pieces(m, rows)
+        ok, slack = self.whole_outline(m, outline, rows)
+        miss = np.flatnonzero(~ok)
+        if len(miss):
+            ok2, slack2 = self.pieces(m, rows[miss])
+            k = len(outline.vertices_m)
+            coords = np.ascontiguousarray(
+                to_plane(
+                    self.joints[rows[miss]], self.phi[rows[miss]], np.full(k, m), outline.vertices_m
                 )
-                record(m, [(coords, polygon_slack_m(coords, field, rho, px, py, self.geo, wedge))])
-        return ok, slack, counts
+            )
+            ex = polygon_slack_m(coords, *self.slack_args(rows[miss]))
+            ok3, slack3 = self.judge(rows[miss], ex, lambda sub: shapely.polygons(coords[sub]))
+            ok[miss] = ok2 & ok3
+            slack[miss] = np.maximum(slack[miss], np.minimum(slack2, slack3))
+        return ok, slack
+
+    def whole_outline(self, m, outline, rows):
+        s = self.s
+        verts = outline.vertices_m
+        if not _convex(verts):
+            return np.zeros(len(rows), dtype=bool), np.full(len(rows), -np.inf)
+        h = self.h[rows]
+        pts = np.ascontiguousarray(
+            to_plane(self.joints[rows], self.phi[rows], np.full(len(verts), m), verts)
+        )
+        far = float(np.hypot(verts[:, 0], verts[:, 1]).max())
+        rho_z = np.maximum(
+            float(s.fields_margin_m) + remainder_m(s.chain.lengths_m, m, far, h), MIN_RADIUS_M
+        )
+        hull, count = first_order_hulls(pts, self.joints[rows], m + 1, h)
+        exact = rounded_slack_m(hull, count, rho_z, *self.slack_args(rows))
+        return self.judge(
+            rows,
+            exact,
+            lambda sub: shapely.polygons(
+                rounded_polygons(hull[sub], count[sub], rho_z[sub], SEGMENTS)
+            ),
+        )
+
+    def pieces(self, m: int, rows):
+        """Each piece of link m: the first-order hull, and where it does not fit the
+        tapered capsule of the motion bound. All pieces must fit."""
+        s, pc = self.s, self.s.pieces
+        ids = np.flatnonzero(pc.link == m)
+        joints, phi, h = self.joints[rows], self.phi[rows], self.h[rows]
+        link = pc.link[ids]
+        a = to_plane(joints, phi, link, pc.va_m[ids])
+        b = to_plane(joints, phi, link, pc.vb_m[ids])
+        ok = np.ones(len(rows), dtype=bool)
+        slack = np.full(len(rows), np.inf)
+        da = db = None
+        for t, p in enumerate(ids):
+            at, bt = np.ascontiguousarray(a[:, t]), np.ascontiguousarray(b[:, t])
+            e = np.maximum(
+                remainder_m(s.chain.lengths_m, m, float(np.hypot(*pc.va_m[p])), h),
+                remainder_m(s.chain.lengths_m, m, float(np.hypot(*pc.vb_m[p])), h),
+            )
+            rho_z = np.maximum(pc.radius_m[p] + e, MIN_RADIUS_M)
+            hull, count = first_order_hulls(np.stack([at, bt], axis=1), joints, m + 1, h)
+            exact = rounded_slack_m(hull, count, rho_z, *self.slack_args(rows))
+            use_caps = np.zeros(len(rows), dtype=bool)
+            ra = rb = None
+            miss = np.flatnonzero(exact < 0.0)
+            if len(miss):
+                if da is None:
+                    da = motion_bound_m(a, joints, link, h)
+                    db = motion_bound_m(b, joints, link, h)
+                ra = np.maximum(pc.radius_m[p] + da[:, t], MIN_RADIUS_M)
+                rb = np.maximum(pc.radius_m[p] + db[:, t], MIN_RADIUS_M)
+                caps = _capsule_slack(
+                    at[miss], ra[miss], bt[miss], rb[miss], *self.slack_args(rows[miss])
+                )
+                better = caps > exact[miss]
+                exact[miss[better]] = caps[better]
+                use_caps[miss[better]] = True
+
+            def polygon_of(
+                sub,
+                hull=hull,
+                count=count,
+                rho_z=rho_z,
+                use_caps=use_caps,
+                at=at,
+                bt=bt,
+                ra=ra,
+                rb=rb,
+            ):
+                out = np.empty(len(sub), dtype=object)
+                z = ~use_caps[sub]
+                if z.any():
+                    r = sub[z]
+                    out[z] = shapely.polygons(
+                        rounded_polygons(hull[r], count[r], rho_z[r], SEGMENTS)
+                    )
+                if (~z).any():
+                    r = sub[~z]
+                    out[~z] = shapely.polygons(tapered_capsules_m(at[r], ra[r], bt[r], rb[r]))
+                return out
+
+            o, sl = self.judge(rows, exact, polygon_of)
+            ok &= o
+            slack = np.minimum(slack, sl)
+        return ok, slack
+
+
+def _convex(vertices: np.ndarray) -> bool:
+    """Is the polygon convex (all turns one way)?"""
+    d = np.roll(vertices, -1, axis=0) - vertices
+    turn = d[:, 0] * np.roll(d, -1, axis=0)[:, 1] - d[:, 1] * np.roll(d, -1, axis=0)[:, 0]
+    return bool((turn >= 0).all() or (turn <= 0).all())
+
+
+def _capsule_slack(a, ra, b, rb, field, rho, px, py, geo, wedge) -> np.ndarray:
+    """Exact radial slack of tapered capsules: two disks and their tangent quadrilateral."""
+    quad, nested = tangent_quads_m(a, ra, b, rb)
+    exact = np.minimum(
+        disk_slack_m(a, ra, field, rho, px, py, geo, wedge),
+        disk_slack_m(b, rb, field, rho, px, py, geo, wedge),
+    )
+    q = polygon_slack_m(quad, field, rho, px, py, geo, wedge)
+    return np.minimum(exact, np.where(nested, np.inf, q))
 
 
 def _geo(s: Setup) -> np.ndarray:
@@ -351,12 +462,7 @@ def prove(
                 advance(0.0, f"{counts['sub']} sub-cells")
     finally:
         ev.close()
-    problems = []
-    if ev.counts["disagree"]:
-        problems.append(
-            f"proof: shapely places {ev.counts['disagree']} shapes that the exact radial check "
-            "finds outside their field: a bug in verify, the proof is void"
-        )
+    problems: list[str] = []
     status = (
         "failed" if counts["cex"] else "not proved" if counts["undecided"] or problems else "ok"
     )

@@ -76,10 +76,11 @@ def _proof_note(p: dict | None) -> str:
     if not p:
         return ""
     shapes = p.get("shapes", {})
-    total = shapes.get("shapes", 0)
+    placed = shapes.get("placed", 0)
     share = (
-        f"; shapely placed {100.0 * shapes.get('shapely', 0) / total:.1f} % of {total} shapes"
-        if total
+        f"; shapely confirms {100.0 * shapes.get('shapely', 0) / placed:.2f} % of "
+        f"{placed} placed shapes"
+        if placed
         else ""
     )
     return f"{p['cells']} cells, {p['sub_cells']} sub-cells{share}"

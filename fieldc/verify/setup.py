@@ -15,7 +15,7 @@ from fieldc.verify.arm import (
     beams_of,
     chain_of,
     pieces_of,
-    to_plane,
+    segments_m,
 )
 from fieldc.verify.integrity import Build
 from fieldc.verify.region import Regions, make_regions
@@ -38,15 +38,16 @@ class Setup:
     widen_deg: np.ndarray
 
     @property
+    def fields_margin_m(self) -> float:
+        return float(self.build.machine.fields.margin_m)
+
+    @property
     def joint_names(self) -> list[str]:
         return [j.name for j in self.build.machine.arm.joints]
 
     def segments_m(self, angles_deg: np.ndarray) -> np.ndarray:
         """Plane piece ends at poses angles_deg (n, n_joints): (n, S, 4) ax ay bx by."""
-        joints, phi = self.chain.frames(angles_deg)
-        a = to_plane(joints, phi, self.pieces.link, self.pieces.va_m)
-        b = to_plane(joints, phi, self.pieces.link, self.pieces.vb_m)
-        return np.concatenate([a, b], axis=-1)
+        return segments_m(self.chain, self.pieces, angles_deg)
 
     def field_of_pose(self, angles_deg: np.ndarray) -> np.ndarray:
         """The lookup's field at poses inside the box: cell floor((a - min) / step) per

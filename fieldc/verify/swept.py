@@ -27,6 +27,7 @@ import numba as nb
 import numpy as np
 
 SEGMENTS = 64  # arc segments of a tapered capsule (its polygon has SEGMENTS + 2 corners)
+FLOAT_GUARD = 1e-12  # relative and absolute (metres) outward nudge of circumscribed corners
 
 
 def tapered_capsules_m(
@@ -58,13 +59,14 @@ def tapered_capsules_m(
     rad = np.where(
         on_b, (rb_m[:, None] / np.cos(0.5 * step_b)), ra_m[:, None] / np.cos(0.5 * step_a)
     )
+    rad = rad * (1.0 + FLOAT_GUARD) + FLOAT_GUARD  # rounding never moves a corner inwards
     cx = np.where(on_b, b_m[:, None, 0], a_m[:, None, 0])
     cy = np.where(on_b, b_m[:, None, 1], a_m[:, None, 1])
     out = np.stack([cx + rad * np.cos(ang), cy + rad * np.sin(ang)], axis=-1)
     if nested.any():
         big = ra_m >= rb_m
         centre = np.where(big[:, None], a_m, b_m)[nested]
-        r = np.maximum(ra_m, rb_m)[nested] / math.cos(math.pi / slots)
+        r = np.maximum(ra_m, rb_m)[nested] / math.cos(math.pi / slots) * (1.0 + FLOAT_GUARD)
         t = 2.0 * math.pi * (np.arange(slots) + 0.5) / slots
         out[nested] = (
             centre[:, None, :] + r[:, None, None] * np.stack([np.cos(t), np.sin(t)], axis=-1)[None]

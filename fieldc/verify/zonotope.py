@@ -29,7 +29,7 @@ import math
 import numba as nb
 import numpy as np
 
-from fieldc.verify.swept import disk_slack_one, poly_slack_one
+from fieldc.verify.swept import FLOAT_GUARD, disk_slack_one, poly_slack_one
 
 
 def remainder_m(
@@ -112,20 +112,23 @@ def _cross(out, k, x, y) -> float:
 
 
 @nb.njit(cache=True, nogil=True)
-def first_order_hulls(a, b, joints, ng, h):
-    """conv(Z(a) u Z(b)) per cell: a, b (n, 2) piece ends at the centre; joints
-    (n, n_joints + 1, 2); ng = link + 1 generators; h (n, n_joints) radians.
-    Returns corners (n, 4 ng + 1, 2) counter-clockwise (padded by repeating the last) and
-    counts (n,)."""
-    n = a.shape[0]
-    cap = 4 * ng + 1
+def first_order_hulls(points, joints, ng, h):
+    """conv(Z(p_0) u ... u Z(p_{K-1})) per cell: points (n, K, 2) body points at the
+    centre (a piece's two ends, or an outline's corners); joints (n, n_joints + 1, 2);
+    ng = link + 1 generators; h (n, n_joints) radians. Returns corners
+    (n, 2 ng K + 1, 2) counter-clockwise (padded by repeating the last) and counts (n,)."""
+    n, n_pts = points.shape[0], points.shape[1]
+    cap = 2 * ng * n_pts + 1
     hull = np.empty((n, cap, 2))
     count = np.empty(n, dtype=np.int64)
     pts = np.empty((cap, 2))
     gx, gy, ga = np.empty(ng), np.empty(ng), np.empty(ng)
     for q in range(n):
-        k = _zonotope_into(a[q, 0], a[q, 1], joints, q, ng, h, pts, 0, gx, gy, ga)
-        k += _zonotope_into(b[q, 0], b[q, 1], joints, q, ng, h, pts, k, gx, gy, ga)
+        k = 0
+        for v in range(n_pts):
+            k += _zonotope_into(
+                points[q, v, 0], points[q, v, 1], joints, q, ng, h, pts, k, gx, gy, ga
+            )
         c = _hull_into(pts, k, hull[q])
         for t in range(c, cap):
             hull[q, t, 0], hull[q, t, 1] = hull[q, c - 1, 0], hull[q, c - 1, 1]
@@ -146,7 +149,7 @@ def rounded_polygons(hull, count, rho, segments):
         k = count[q]
         w = 0
         if k == 1:
-            r = rho[q] / math.cos(math.pi / slots)
+            r = rho[q] / math.cos(math.pi / slots) * (1.0 + FLOAT_GUARD) + FLOAT_GUARD
             for t in range(slots):
                 a = two_pi * (t + 0.5) / slots
                 out[q, t, 0] = hull[q, 0, 0] + r * math.cos(a)
@@ -161,7 +164,7 @@ def rounded_polygons(hull, count, rho, segments):
             theta = (a1 - a0) % two_pi
             m = max(1, math.ceil(segments * theta / two_pi))
             step = theta / m
-            r = rho[q] / math.cos(0.5 * step)
+            r = rho[q] / math.cos(0.5 * step) * (1.0 + FLOAT_GUARD) + FLOAT_GUARD
             for t in range(m):
                 a = a0 + (t + 0.5) * step
                 out[q, w, 0] = hull[q, v, 0] + r * math.cos(a)

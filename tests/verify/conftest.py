@@ -9,7 +9,6 @@ import textwrap
 from pathlib import Path
 
 import pytest
-
 from verifyhelpers import GENERATED, build
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -12,9 +12,9 @@ import pytest
 import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from verifyhelpers import GENERATED
+from verifyhelpers import GENERATED, REPO
 
-from fieldc.machine import check_machine_text
+from fieldc.machine import check_machine_text, load_machine
 from fieldc.verify.arm import beams_of, chain_of, motion_bound_m, pieces_of, to_plane
 from fieldc.verify.exact import pose_requirements_m
 from fieldc.verify.region import make_regions
@@ -165,11 +165,7 @@ def test_enclosures_hold_every_pose_of_a_cell(seed, scale):
                 )[0],
             )
             hull, count = first_order_hulls(
-                np.ascontiguousarray(ak),
-                np.ascontiguousarray(bk),
-                joints[k : k + 1],
-                m_link + 1,
-                h_rad[k : k + 1],
+                np.stack([ak, bk], axis=1), joints[k : k + 1], m_link + 1, h_rad[k : k + 1]
             )
             hull_poly = shapely.MultiPoint(hull[0, : count[0]]).convex_hull
             assert (shapely.distance(hull_poly, shapely.points(pts)) <= e + 1e-12).all()
@@ -307,3 +303,31 @@ def test_region_lies_inside_the_true_field(name):
     assert (r[inside] <= limit[inside] + 1e-12).all()
     well_inside = (r < limit - 1e-3) & (np.abs(u - np.round(u)) < 0.45)
     assert inside[well_inside].all()
+
+
+@settings(max_examples=10, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), scale=st.sampled_from([0.1, 1.0]))
+def test_whole_convex_outline_enclosure(seed, scale):
+    """thor's bucket (a convex outline) at random poses of a random cell: every point of
+    the bucket, inside included, lies in the hull of its corners' zonotopes dilated by
+    the remainder of its farthest corner."""
+    m = load_machine(REPO / "machines" / "thor.yaml")
+    chain, (_, outlines) = chain_of(m), pieces_of(m)
+    (bucket,) = outlines
+    rng = np.random.default_rng(seed)
+    c, h = _random_cells(m, rng, 3, scale)
+    h_rad = np.radians(h)
+    joints, phi = chain.frames(c)
+    k = len(bucket.vertices_m)
+    corners = to_plane(joints, phi, np.full(k, bucket.link), bucket.vertices_m)
+    far = float(np.hypot(*bucket.vertices_m.T).max())
+    e = remainder_m(chain.lengths_m, bucket.link, far, h_rad)
+    hull, count = first_order_hulls(np.ascontiguousarray(corners), joints, bucket.link + 1, h_rad)
+    w = rng.dirichlet(np.ones(k), 200)  # points inside the outline
+    inner = w @ bucket.vertices_m
+    for i in range(len(c)):
+        q = c[i] + h[i] * (2 * rng.random((20, len(c[i]))) - 1)
+        qj, qphi = chain.frames(q)
+        pts = to_plane(qj, qphi, np.full(len(inner), bucket.link), inner).reshape(-1, 2)
+        poly = shapely.MultiPoint(hull[i, : count[i]]).convex_hull
+        assert (shapely.distance(poly, shapely.points(pts)) <= e[i] + 1e-12).all()

@@ -1,0 +1,125 @@
+"""The machines in machines/: good builds verify, the paper's method does not.
+
+thor itself has 769,500 cells and takes minutes to build, too long for the test suite:
+here it is a coarser copy (larger steps, same arm and scanner) written to tmp_path. The
+full-size thor build is verified in the benchmark (tests/bench), not here.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+
+import numpy as np
+import pytest
+import shapely
+from verifyhelpers import REPO, run_verify
+
+from fieldc.build import build_machine_file
+from fieldc.machine import load_machine
+from fieldc.paper import paper_requirements
+
+COARSE_STEPS = {"boom": 10, "dipper": 20, "stick": 20, "bucket": 38}
+
+
+def coarse_thor(tmp_path) -> str:
+    text = (REPO / "machines" / "thor.yaml").read_text()
+    for name, step in COARSE_STEPS.items():
+        text, n = re.subn(
+            rf"(- name: {name}\n\s+range: \[[^\]]*\]\n\s+step: )[0-9.]+", rf"\g<1>{step}", text
+        )
+        assert n == 1, name
+    path = tmp_path / "thor-coarse.yaml"
+    path.write_text(text)
+    return str(path)
+
+
+@pytest.fixture(scope="session")
+def machine_builds(tmp_path_factory) -> dict[str, object]:
+    base = tmp_path_factory.mktemp("verify-machines")
+    src = {p.stem: str(p) for p in sorted((REPO / "machines").glob("*.yaml"))}
+    src["thor"] = coarse_thor(base)
+    out = {}
+    for name, path in src.items():
+        out[name] = base / name
+        build_machine_file(path, str(out[name]))
+    out["thor-paper"] = base / "thor-paper"
+    build_machine_file(src["thor"], str(out["thor-paper"]), method="paper")
+    return out
+
+
+@pytest.mark.parametrize("name", [p.stem for p in sorted((REPO / "machines").glob("*.yaml"))])
+def test_machine_builds_verify(machine_builds, name):
+    code, out, err = run_verify(machine_builds[name], "--json")
+    assert code == 0, err
+    assert json.loads(out)["ok"] is True
+
+
+def test_paper_method_fails_on_thor(machine_builds):
+    code, out, err = run_verify(machine_builds["thor-paper"], "--json")
+    assert code == 3
+    doc = json.loads(out)
+    assert doc["method"] == "paper"
+    assert doc["checks"]["proof"] == "failed"
+    assert doc["checks"]["falsification"] == "failed"
+    assert "integrity: certificate.json: proved is false (method paper)" in err
+    fal = doc["details"]["falsification"]
+    assert fal["uncovered"]["random"] > 0 and fal["worst_excess_mm"]["random"] > 0
+    # every counterexample names a pose, a field and a beam (or the field of view)
+    for c in doc["counterexamples"]:
+        assert len(c["angles_deg"]) == 4 and 0 <= c["field"] < 10
+        assert c["beam"] is not None or c["outside_fov_deg"] is not None
+    assert re.search(
+        r"falsification: random pose boom .* \(field \d+\): beam \d+: the arm reaches", err
+    )
+
+
+def _reference_paper(machine, poses_deg, group, n_groups):
+    """The paper's recipe again with shapely: eq. 1 written out, each pose's centre line
+    as a LineString, one long LineString per beam's ray, farthest intersection."""
+    sc = machine.scanner
+    p = np.array(sc.position_m)
+    base = np.array(machine.arm.base_m)
+    lengths = np.array([j.link.length_m for j in machine.arm.joints])
+    phi = np.cumsum(np.radians(poses_deg), axis=1)
+    steps = lengths * np.stack([np.cos(phi), np.sin(phi)], axis=-1).transpose(2, 0, 1)
+    joints = np.concatenate(
+        [
+            np.broadcast_to(base, (len(poses_deg), 1, 2)),
+            base + np.cumsum(steps.transpose(1, 2, 0), axis=1),
+        ],
+        axis=1,
+    )
+    sign = -1.0 if sc.mirrored else 1.0
+    device = sc.fov_deg[0] + np.arange(sc.beams) * float(sc.resolution_deg)
+    ang = np.radians(sc.rotation_deg + sign * device)
+    far = p + 100.0 * np.stack([np.cos(ang), np.sin(ang)], axis=1)
+    rays = shapely.linestrings(np.stack([np.broadcast_to(p, far.shape), far], axis=1))
+    lines = shapely.linestrings(joints)
+    out = np.full((n_groups, sc.beams), -1.0)
+    for q in range(len(poses_deg)):
+        hits = shapely.intersection(lines[q], rays)
+        xy, idx = shapely.get_coordinates(hits, return_index=True)
+        np.maximum.at(out[group[q]], idx, np.hypot(*(xy - p).T))
+    return np.where(out >= 0, out + machine.fields.margin_m, 0.0)
+
+
+@pytest.mark.parametrize("mirrored", [False, True])
+def test_paper_requirements_match_shapely(tmp_path, mirrored):
+    text = (REPO / "machines" / "paper-3link.yaml").read_text()
+    if mirrored:  # upside down: device 90 still looks along +x
+        text = text.replace("rotation: -90", "rotation: 90\n  mirrored: true")
+    path = tmp_path / "m.yaml"
+    path.write_text(text)
+    machine = load_machine(path)
+    rng = np.random.default_rng(8)
+    lo = np.array([j.min_deg for j in machine.arm.joints])
+    hi = np.array([j.max_deg for j in machine.arm.joints])
+    poses = lo + (hi - lo) * rng.random((60, 3))
+    group = rng.integers(0, 3, 60)
+    got = paper_requirements(machine, poses, group, 3)
+    want = _reference_paper(machine, poses, group, 3)
+    assert got.shape == (3, machine.scanner.beams)
+    assert ((got > 0) == (want > 0)).all()
+    np.testing.assert_allclose(got, want, atol=1e-9)
+    assert (got > 0).sum() > 100
