@@ -58,6 +58,22 @@ def test_recipe_matches_brute_force(name):
 
 
 @pytest.mark.parametrize("name", MACHINES)
+def test_recipe_matches_fieldc_paper(name):
+    """fieldc's own `--method paper` stage computes the same recipe (group maxima plus the
+    margin along the ray, 0 where no ray hits)."""
+    paper = pytest.importorskip("fieldc.paper")
+    s = machine_setup(name)
+    m = s.state.machine
+    idx = np.random.default_rng(2).choice(s.n_cells, 300, replace=False)
+    centres, group = s.centres_deg[idx], blocks(300, 3)
+    hits = farthest_hits_m(*recipe_inputs(name, centres))
+    per_group = np.stack([hits[group == g].max(axis=0) for g in range(3)])
+    want = np.where(per_group > NONE, per_group + m.fields.margin_m, 0.0)
+    got = paper.paper_requirements(m, centres, group, 3)
+    np.testing.assert_allclose(got, want, atol=1e-7, rtol=0)
+
+
+@pytest.mark.parametrize("name", MACHINES)
 def test_recipe_throughput(name):
     s = machine_setup(name)
     idx = np.sort(np.random.default_rng(0).choice(s.n_cells, SUBSET, replace=False))
