@@ -24,11 +24,13 @@ BATCH = 100_000
 @dataclass(frozen=True)
 class FalsifyResult:
     """Per kind ("random", "corners"): poses tested, poses uncovered, the worst excess
-    (mm; None if no pose reaches beyond), the worst counterexamples."""
+    (mm; None if no pose reaches beyond), the largest excess over all poses (mm, negative:
+    the closest any pose comes to its field's edge), the worst counterexamples."""
 
     tested: dict[str, int]
     uncovered: dict[str, int]
     worst_excess_mm: dict[str, float | None]
+    max_excess_mm: dict[str, float | None]
     uncovered_fields: tuple[int, ...]
     counterexamples: tuple[dict, ...]
 
@@ -75,10 +77,10 @@ def corner_tests(setup: Setup) -> tuple[np.ndarray, np.ndarray]:
 def falsify(setup: Setup, samples: int, rng: np.random.Generator, advance=None) -> FalsifyResult:
     rand = random_poses(setup, samples, rng)
     kinds = {"random": (rand, setup.field_of_pose(rand)), "corners": corner_tests(setup)}
-    tested, uncovered, worst, cex = {}, {}, {}, []
+    tested, uncovered, worst, closest, cex = {}, {}, {}, {}, []
     fields: set[int] = set()
     for kind, (poses, field) in kinds.items():
-        bad_total, top = 0, -np.inf
+        bad_total, top, near = 0, -np.inf, -np.inf
         found = []
         for a in range(0, len(poses), BATCH):
             p, f = poses[a : a + BATCH], field[a : a + BATCH]
@@ -91,6 +93,8 @@ def falsify(setup: Setup, samples: int, rng: np.random.Generator, advance=None) 
                 f,
             )
             bad = (excess > EXCESS_EPS_M) | (over > 1e-9)
+            if np.isfinite(excess).any():
+                near = max(near, float(excess[np.isfinite(excess)].max()))
             bad_total += int(bad.sum())
             if bad.any():
                 top = max(top, float(excess[bad].max()))
@@ -108,12 +112,14 @@ def falsify(setup: Setup, samples: int, rng: np.random.Generator, advance=None) 
         tested[kind] = len(poses)
         uncovered[kind] = bad_total
         worst[kind] = round(1000.0 * top, 3) if bad_total and np.isfinite(top) else None
+        closest[kind] = round(1000.0 * near, 3) if np.isfinite(near) else None
         found.sort(key=lambda t: -t[0] if np.isfinite(t[0]) else np.inf)
         cex += [r for _, r in found[:MAX_REPORTED]]
     return FalsifyResult(
         tested=tested,
         uncovered=uncovered,
         worst_excess_mm=worst,
+        max_excess_mm=closest,
         uncovered_fields=tuple(sorted(fields)),
         counterexamples=tuple(cex),
     )

@@ -60,8 +60,9 @@ MAX_REPORTED = 20
 class ProofResult:
     """status: "ok" | "failed" (a counterexample) | "not proved" (undecided sub-cells).
     min_slack_mm: per field, the smallest radial slack of the shapes that decided it
-    (None for a field with no cells, or when a shape leaves the field of view); negative
-    where something pokes out."""
+    (None for a field with no cells, or when only shapes leaving the field of view
+    decided it); negative where something pokes out: at a counterexample, the exact
+    amount the field falls short by."""
 
     status: str
     min_slack_mm: tuple[float | None, ...]
@@ -194,7 +195,7 @@ class _Context:
         c["shapely"] += int(placed.sum())
         c["exact_only"] += int((alone & ~disputed).sum())
         c["disputed"] += int(disputed.sum())
-        return accepted & ~disputed, np.where(disputed, -np.inf, exact)
+        return accepted & ~disputed, exact
 
     def link(self, m: int, rows):
         """Verdict and slack of link m for the cells rows: a convex outline is tried
@@ -395,7 +396,10 @@ def prove(
                         _pose_report(s, "proof", c[k], int(f[k]), excess[k], beam[k], over[k])
                     )
             leaf_slack = lsl.min(axis=1)
-            np.minimum.at(slack_min, f[bad], leaf_slack[bad])
+            # a counterexample's field is short by its exact excess there
+            np.minimum.at(
+                slack_min, f[bad], -np.where(np.isfinite(excess[bad]), excess[bad], np.inf)
+            )
             keep = ~bad
             refuted_mask = np.isin(f, list(refuted)) & keep
             # split the joint that shrinks the failing links' motion bound most
@@ -428,7 +432,8 @@ def prove(
                     undecided.append(
                         _cell_report(s, c[k], h[k], int(f[k]), int(cid[k]), why, leaf_slack[k])
                     )
-            np.minimum.at(slack_min, f[stuck], leaf_slack[stuck])
+            finite = stuck & np.isfinite(leaf_slack)
+            np.minimum.at(slack_min, f[finite], leaf_slack[finite])
             sel = np.flatnonzero(split)
             if not len(sel):
                 break

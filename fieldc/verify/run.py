@@ -60,6 +60,7 @@ def verify_build(
             "tested": fal.tested,
             "uncovered": fal.uncovered,
             "worst_excess_mm": fal.worst_excess_mm,
+            "max_excess_mm": fal.max_excess_mm,
             "uncovered_fields": list(fal.uncovered_fields),
         }
         t0 = time.monotonic()

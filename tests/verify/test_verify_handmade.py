@@ -1,0 +1,220 @@
+"""Build folders made by hand, without fieldc build: the fields come from dense sampling
+of poses with an arm dilated by an extra allowance larger than anything the arm can move
+between samples, so they are sound by construction (and loose). verify must accept them,
+with the fallback policy and the ray footprint too, and reject them when they are cut.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+import shapely
+from verifyhelpers import run_verify
+
+from fieldc.machine import check_machine_text
+
+MACHINE = """
+    name: handmade
+    arm:
+      joints:
+        - name: boom
+          range: [10, 50]
+          step: 10
+          link: {length: 1.5, width: 0.3}
+        - name: tool
+          range: [-60, 0]
+          step: 15
+          link:
+            length: 0.8
+            outline: [[0, -0.2], [0.8, 0], [0.3, 0.3]]
+    scanner:
+      model: LMS111
+      position: [-0.5, 0.8]
+      rotation: -90
+      resolution: 0.5
+    fields:
+      count: 3
+      margin: 0.1
+"""
+SAMPLES = 11  # per joint per cell: 1.5 deg apart at most in the tool, 1 deg in the boom
+ALLOWANCE_M = 0.06  # > (0.5 deg + 0.75 deg) * (1.5 + 0.8 m) * pi / 180 = 0.05 m
+
+
+def handmade(folder: Path, *, footprint: str = "wedge", outside: str = "stop") -> dict:
+    text = textwrap.dedent(MACHINE).replace("margin: 0.1", f"margin: 0.1\n  footprint: {footprint}")
+    text += f"outside: {outside}\n"
+    m = check_machine_text(text, "handmade.yaml")
+    edges = [
+        np.append(np.arange(j.min_deg, j.max_deg, j.step_deg), j.max_deg) for j in m.arm.joints
+    ]
+    counts = [len(e) - 1 for e in edges]
+    n_fields = 2
+    field_of_cell = [
+        min(k * n_fields // counts[0], n_fields - 1)
+        for k in range(counts[0])
+        for _ in range(counts[1])
+    ]
+    sc = m.scanner
+    p = np.array(sc.position_m)
+    res = float(sc.resolution_deg)
+    reach = np.zeros((n_fields, sc.beams))
+    for cell, f in enumerate(field_of_cell):
+        i0, i1 = divmod(cell, counts[1])
+        for a0 in np.linspace(edges[0][i0], edges[0][i0 + 1], SAMPLES):
+            for a1 in np.linspace(edges[1][i1], edges[1][i1 + 1], SAMPLES):
+                phi0, phi1 = math.radians(a0), math.radians(a0 + a1)
+                j1 = np.array([1.5 * math.cos(phi0), 1.5 * math.sin(phi0)])
+                rot = np.array(
+                    [[math.cos(phi1), -math.sin(phi1)], [math.sin(phi1), math.cos(phi1)]]
+                )
+                outline = j1 + np.array(m.arm.joints[1].link.outline_m) @ rot.T
+                grow = m.fields.margin_m + ALLOWANCE_M
+                arm = shapely.union(
+                    shapely.LineString([(0, 0), j1]).buffer(0.15 + grow),
+                    shapely.Polygon(outline).buffer(grow),
+                )
+                xy = shapely.get_coordinates(shapely.segmentize(arm.exterior, 0.002))
+                d = xy - p
+                device = np.degrees(np.arctan2(d[:, 1], d[:, 0])) - sc.rotation_deg
+                beam = np.rint((device - sc.fov_deg[0]) / res).astype(int)
+                assert ((beam >= 0) & (beam < sc.beams)).all()
+                np.maximum.at(reach[f], beam, np.hypot(d[:, 0], d[:, 1]))
+    err = m.fields.measurement_error_m
+    mm = np.where(reach > 0, np.ceil((reach + err) * 1000), 0).astype(int)
+    fallback = None
+    if outside == "fallback":
+        mm = np.vstack([mm, mm.max(axis=0)])
+        fallback = len(mm) - 1
+    files = {
+        "machine.yaml": text.encode(),
+        "fields.json": _json(
+            {
+                "format": "fieldc.fields/1",
+                "machine": m.name,
+                "scanner": {
+                    "model": sc.model.name,
+                    "position": list(sc.position_m),
+                    "rotation_deg": sc.rotation_deg,
+                    "mirrored": False,
+                    "start_deg": sc.fov_deg[0],
+                    "resolution_deg": res,
+                    "beams": sc.beams,
+                    "footprint_deg": res if footprint == "wedge" else 0.0,
+                    "measurement_error_m": err,
+                },
+                "margin_m": m.fields.margin_m,
+                "fields": [{"index": k, "distances_mm": row.tolist()} for k, row in enumerate(mm)],
+            }
+        ),
+        "lookup.json": _json(
+            {
+                "format": "fieldc.lookup/1",
+                "joints": [
+                    {
+                        "name": j.name,
+                        "min_deg": j.min_deg,
+                        "max_deg": j.max_deg,
+                        "step_deg": j.step_deg,
+                        "cells": n,
+                    }
+                    for j, n in zip(m.arm.joints, counts, strict=True)
+                ],
+                "field_of_cell": field_of_cell,
+                "outside": {"policy": outside, "field": fallback},
+                "selection": "host",
+            }
+        ),
+    }
+    files["certificate.json"] = _json(
+        {
+            "format": "fieldc.certificate/1",
+            "tool": "hand",
+            "method": "fieldc",
+            "proved": True,
+            "claim": "by hand",
+            "hashes": {k: "sha256:" + hashlib.sha256(v).hexdigest() for k, v in files.items()},
+            "inputs": {
+                "footprint": footprint,
+                "margin_m": m.fields.margin_m,
+                "measurement_error_m": err,
+                "tolerance_m": m.fields.tolerance_m,
+                "latency_s": 0.0,
+                "max_speed_deg_s": [None, None],
+                "outside": outside,
+                "clustering": "kmeans",
+                "seed": 0,
+            },
+            "fields": [{"index": k} for k in range(len(mm))],
+        }
+    )
+    folder.mkdir()
+    for name, data in files.items():
+        (folder / name).write_bytes(data)
+    return {"distances_mm": mm, "field_of_cell": field_of_cell}
+
+
+def _json(doc) -> bytes:
+    return (json.dumps(doc, indent=2) + "\n").encode()
+
+
+@pytest.mark.parametrize(
+    "footprint,outside", [("wedge", "stop"), ("wedge", "fallback"), ("ray", "stop")]
+)
+def test_handmade_fields_verify(tmp_path, footprint, outside):
+    handmade(tmp_path / "b", footprint=footprint, outside=outside)
+    code, out, err = run_verify(tmp_path / "b", "--json")
+    assert code == 0, err
+    doc = json.loads(out)
+    assert min(s for s in doc["min_slack_mm"] if s is not None) >= 0
+    # the corners are sampled poses: the exact arm stays about the allowance inside
+    closest = doc["details"]["falsification"]["max_excess_mm"]
+    assert closest["corners"] <= -(1000 * ALLOWANCE_M - 10)
+    assert closest["random"] < 0
+
+
+def test_handmade_fields_cut_fail(tmp_path):
+    """Every distance cut by the allowance and 50 mm more: the sampled envelope itself
+    no longer fits."""
+    made = handmade(tmp_path / "b")
+    fields = json.loads((tmp_path / "b" / "fields.json").read_text())
+    cut = int(1000 * ALLOWANCE_M) + 50
+    for f in fields["fields"]:
+        f["distances_mm"] = [max(0, d - cut) if d else 0 for d in f["distances_mm"]]
+    data = _json(fields)
+    (tmp_path / "b" / "fields.json").write_bytes(data)
+    cert = json.loads((tmp_path / "b" / "certificate.json").read_text())
+    cert["hashes"]["fields.json"] = "sha256:" + hashlib.sha256(data).hexdigest()
+    (tmp_path / "b" / "certificate.json").write_text(json.dumps(cert))
+    code, out, err = run_verify(tmp_path / "b", "--json")
+    assert code == 3
+    doc = json.loads(out)
+    assert doc["checks"]["proof"] == "failed" and doc["checks"]["falsification"] == "failed"
+    assert doc["details"]["falsification"]["uncovered"]["random"] > 0
+    assert len(made["field_of_cell"]) == 16
+
+
+def test_fallback_field_must_cover_the_whole_box(tmp_path):
+    """A fallback field that is not at least every field on every beam is proved on its
+    own over every cell: cut on its largest beam, it fails there."""
+    made = handmade(tmp_path / "b", outside="fallback")
+    folder = tmp_path / "b"
+    fields = json.loads((folder / "fields.json").read_text())
+    fb = len(fields["fields"]) - 1
+    row = fields["fields"][fb]["distances_mm"]
+    i = int(np.argmax(row))
+    row[i] -= 100
+    data = _json(fields)
+    (folder / "fields.json").write_bytes(data)
+    cert = json.loads((folder / "certificate.json").read_text())
+    cert["hashes"]["fields.json"] = "sha256:" + hashlib.sha256(data).hexdigest()
+    (folder / "certificate.json").write_text(json.dumps(cert))
+    code, _, err = run_verify(folder)
+    assert code == 3
+    assert f"(field {fb}): beam {i}: the arm reaches" in err
+    assert made["distances_mm"].shape[0] == 3
