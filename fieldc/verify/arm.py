@@ -104,6 +104,27 @@ class Beams:
         return (device - self.start_deg) / self.resolution_deg
 
 
+def beam_geometry(beams: Beams) -> np.ndarray:
+    """The beams as one flat array for the numba routines: rotation, mirror, start,
+    resolution, centre (degrees), fov_lo, fov_hi (beam units), n; then, from index 8,
+    cos and sin of the plane directions at u = r / 2 - 1/2 for r = 0 .. 2n: boundary
+    ray k (u = k - 1/2) at 8 + 4k, centre ray i (u = i) at 10 + 4i."""
+    lo, hi = beams.fov_units
+    head = [
+        beams.rotation_deg,
+        beams.mirror,
+        beams.start_deg,
+        beams.resolution_deg,
+        beams.centre_device_deg,
+        lo,
+        hi,
+        float(beams.n),
+    ]
+    ang = beams.plane_rad(np.arange(2 * beams.n + 1) / 2.0 - 0.5)
+    dirs = np.stack([np.cos(ang), np.sin(ang)], axis=1).ravel()
+    return np.concatenate([np.array(head), dirs])
+
+
 def chain_of(machine: Machine) -> Chain:
     return Chain(
         base_m=np.asarray(machine.arm.base_m, dtype=np.float64),

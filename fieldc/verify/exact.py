@@ -23,7 +23,7 @@ import math
 import numba as nb
 import numpy as np
 
-from fieldc.verify.arm import Beams
+from fieldc.verify.arm import Beams, beam_geometry
 
 NOTHING = -1.0  # requirement of a beam that sees no part of the arm
 INSIDE = 1.0e9  # fov overshoot (beam units) when the scanner lies inside a piece
@@ -70,9 +70,8 @@ def _units(px, py, x, y, rot_deg, mirror, start_deg, res_deg, centre_deg) -> flo
 def _pose_into(req, seg, radius, px, py, geo, wedge) -> tuple:
     """Fill req (n_beams,) with this pose's requirements (max with what is there).
 
-    seg: (S, 4) piece ends ax ay bx by in the plane; geo: rot, mirror, start, res, centre
-    (degrees), fov_lo, fov_hi (beam units). Returns (fov overshoot in beam units, lowest
-    and highest beam touched)."""
+    seg: (S, 4) piece ends ax ay bx by in the plane; geo: fieldc.verify.arm.beam_geometry.
+    Returns (fov overshoot in beam units, lowest and highest beam touched)."""
     rot, mirror, start, res, centre, fov_lo, fov_hi = (
         geo[0],
         geo[1],
@@ -109,8 +108,7 @@ def _pose_into(req, seg, radius, px, py, geo, wedge) -> tuple:
             k0 = max(0, math.ceil(lo + 0.5))
             k1 = min(n, math.floor(hi + 0.5))
             for k in range(k0, k1 + 1):  # ray k bounds beams k - 1 and k
-                ang = math.radians(rot + mirror * (start + (k - 0.5) * res))
-                far = _far(px, py, math.cos(ang), math.sin(ang), ax, ay, bx, by, r)
+                far = _far(px, py, geo[8 + 4 * k], geo[9 + 4 * k], ax, ay, bx, by, r)
                 if far >= 0.0:
                     if k - 1 >= 0 and far > req[k - 1]:
                         req[k - 1] = far
@@ -124,8 +122,7 @@ def _pose_into(req, seg, radius, px, py, geo, wedge) -> tuple:
         else:
             i0, i1 = max(0, math.ceil(lo)), min(n - 1, math.floor(hi))
             for i in range(i0, i1 + 1):
-                ang = math.radians(rot + mirror * (start + i * res))
-                far = _far(px, py, math.cos(ang), math.sin(ang), ax, ay, bx, by, r)
+                far = _far(px, py, geo[10 + 4 * i], geo[11 + 4 * i], ax, ay, bx, by, r)
                 if far > req[i]:
                     req[i] = far
         touched_lo = min(touched_lo, i0)
@@ -169,19 +166,7 @@ def _requirements(segs, radius, px, py, geo, wedge, n_beams):
 
 
 def _geo(beams: Beams) -> np.ndarray:
-    lo, hi = beams.fov_units
-    return np.array(
-        [
-            beams.rotation_deg,
-            beams.mirror,
-            beams.start_deg,
-            beams.resolution_deg,
-            beams.centre_device_deg,
-            lo,
-            hi,
-        ],
-        dtype=np.float64,
-    )
+    return beam_geometry(beams)
 
 
 def pose_excess_m(

@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from fieldc.verify.arm import chord, motion_bound_m, to_plane
+from fieldc.verify.arm import beam_geometry, chord, motion_bound_m, to_plane
 from fieldc.verify.exact import pose_excess_m
 from fieldc.verify.setup import Setup
 from fieldc.verify.swept import (
@@ -328,11 +328,7 @@ def _capsule_slack(a, ra, b, rb, field, rho, px, py, geo, wedge) -> np.ndarray:
 
 
 def _geo(s: Setup) -> np.ndarray:
-    lo, hi = s.beams.fov_units
-    b = s.beams
-    return np.array(
-        [b.rotation_deg, b.mirror, b.start_deg, b.resolution_deg, b.centre_device_deg, lo, hi]
-    )
+    return beam_geometry(s.beams)
 
 
 def prove(

@@ -130,13 +130,12 @@ def poly_slack_one(coords, nv, rho, px, py, geo, wedge, units) -> float:
         ex, ey = coords[k1, 0] - coords[k, 0], coords[k1, 1] - coords[k, 1]
         lo, hi = min(units[k], units[k + 1]), max(units[k], units[k + 1])
         if wedge:
-            m0, m1 = math.ceil(lo + 0.5), math.floor(hi + 0.5)
+            m0, m1 = max(0, math.ceil(lo + 0.5)), min(n, math.floor(hi + 0.5))
         else:
-            m0, m1 = math.ceil(lo), math.floor(hi)
+            m0, m1 = max(0, math.ceil(lo)), min(n - 1, math.floor(hi))
         for m in range(m0, m1 + 1):
-            u = m - 0.5 if wedge else float(m)
-            ang = math.radians(rot + mirror * (start + u * res))
-            dx, dy = math.cos(ang), math.sin(ang)
+            r = 8 + 4 * m if wedge else 10 + 4 * m
+            dx, dy = geo[r], geo[r + 1]
             den = dx * ey - dy * ex
             if den == 0.0:
                 continue
@@ -178,14 +177,13 @@ def disk_slack_one(cx, cy, rr, rho, px, py, geo, wedge) -> float:
     if wedge:
         for i in range(max(0, math.ceil(u - 0.5)), min(n_beams - 1, math.floor(u + 0.5)) + 1):
             slack = min(slack, rho[i] - (dist + rr))
-        m0, m1 = math.ceil(lo + 0.5), math.floor(hi + 0.5)
+        m0, m1 = max(0, math.ceil(lo + 0.5)), min(n_beams, math.floor(hi + 0.5))
     else:
-        m0, m1 = math.ceil(lo), math.floor(hi)
+        m0, m1 = max(0, math.ceil(lo)), min(n_beams - 1, math.floor(hi))
     wx, wy = cx - px, cy - py
     for m in range(m0, m1 + 1):
-        uu = m - 0.5 if wedge else float(m)
-        ang = math.radians(rot + mirror * (start + uu * res))
-        dx, dy = math.cos(ang), math.sin(ang)
+        r = 8 + 4 * m if wedge else 10 + 4 * m
+        dx, dy = geo[r], geo[r + 1]
         b = dx * wx + dy * wy
         disc = b * b - (wx * wx + wy * wy - rr * rr)
         if disc < 0.0:
@@ -204,8 +202,7 @@ def disk_slack_one(cx, cy, rr, rho, px, py, geo, wedge) -> float:
 @nb.njit(cache=True, nogil=True)
 def polygon_slack_m(coords, field, radius_m, px, py, geo, wedge):
     """poly_slack_one for each polygon: coords (n, V, 2), field (n,) int, radius_m
-    (n_fields, n_beams) rho; geo: rot, mirror, start, res, centre (degrees), fov_lo,
-    fov_hi (beam units) -> (n,) metres."""
+    (n_fields, n_beams) rho; geo: fieldc.verify.arm.beam_geometry -> (n,) metres."""
     n_v = coords.shape[1]
     out = np.empty(coords.shape[0])
     units = np.empty(n_v + 1)

@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 from verifyhelpers import GENERATED, REPO
 
 from fieldc.machine import check_machine_text, load_machine
-from fieldc.verify.arm import beams_of, chain_of, motion_bound_m, pieces_of, to_plane
+from fieldc.verify.arm import beam_geometry, beams_of, chain_of, motion_bound_m, pieces_of, to_plane
 from fieldc.verify.exact import pose_requirements_m
 from fieldc.verify.region import make_regions
 from fieldc.verify.swept import (
@@ -205,16 +205,7 @@ def test_slack_routines_match_shapely(wedge):
     dist = rng.uniform(1.0, 4.0, (2, beams.n)).round(3) * 1000
     dist[:, :100] = 0
     regions = make_regions(dist.astype(np.int64), beams, 0.06)
-    geo = np.array(
-        [
-            beams.rotation_deg,
-            beams.mirror,
-            beams.start_deg,
-            beams.resolution_deg,
-            beams.centre_device_deg,
-            *beams.fov_units,
-        ]
-    )
+    geo = beam_geometry(beams)
     px, py = beams.position_m
     centres = beams.position_m + rng.uniform(0.8, 2.5, (12, 1)) * np.stack(
         [np.cos(t := rng.uniform(-1.2, 0.9, 12)), np.sin(t)], axis=1
@@ -248,16 +239,7 @@ def test_rounded_slack_is_the_minimum_over_its_parts():
     rng = np.random.default_rng(2)
     dist = rng.uniform(2.0, 3.0, (1, beams.n)).round(3) * 1000
     regions = make_regions(dist.astype(np.int64), beams, 0.06)
-    geo = np.array(
-        [
-            beams.rotation_deg,
-            beams.mirror,
-            beams.start_deg,
-            beams.resolution_deg,
-            beams.centre_device_deg,
-            *beams.fov_units,
-        ]
-    )
+    geo = beam_geometry(beams)
     px, py = beams.position_m
     pts = beams.position_m + np.array([1.2, -0.6]) + rng.normal(scale=0.2, size=(20, 6, 2))
     hulls = np.zeros((20, 9, 2))
