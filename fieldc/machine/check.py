@@ -95,7 +95,12 @@ def max_cells_per_joint(min_deg: float, max_deg: float, step_deg: float) -> int:
     """Lookup cells of one joint for the MAX_CELLS limit: ceil((max - min) / step), at least
     1 (DESIGN section 5). Exact ceil, no tolerance, so never fewer than the grid stage
     (fieldc.cells) makes: a grid that passes this limit passes it there too."""
-    return max(1, math.ceil((max_deg - min_deg) / step_deg))
+    if max_deg <= min_deg:
+        return 1
+    if not step_deg > 0.0:
+        return MAX_CELLS + 1  # refused elsewhere; never divide by it
+    cells = (max_deg - min_deg) / step_deg
+    return max(1, math.ceil(cells)) if math.isfinite(cells) else MAX_CELLS + 1
 
 
 def _read_bytes(path: str) -> bytes:

@@ -35,11 +35,12 @@ def test_writes_report_html(folder):
 
 def test_output_option_and_quiet(folder, tmp_path):
     path = folder("onejoint")
+    (path / "report.html").write_bytes(b"the build's own report")
     target = tmp_path / "elsewhere.html"
     result = _run("report", str(path), "-o", str(target), "-q")
     assert result.exit_code == 0 and result.stderr == ""
     assert target.read_bytes() == render_report(path)
-    assert not (path / "report.html").exists()
+    assert (path / "report.html").read_bytes() == b"the build's own report"  # untouched
 
 
 def test_rewrites_after_verify(folder):
