@@ -67,8 +67,12 @@ def _units(px, py, x, y, rot_deg, mirror, start_deg, res_deg, centre_deg) -> flo
 
 
 @nb.njit(cache=True)
-def _pose_into(req, seg, radius, px, py, geo, wedge) -> tuple:
+def _pose_into(req, seg, radius, px, py, geo, wedge, cap) -> tuple:
     """Fill req (n_beams,) with this pose's requirements (max with what is there).
+
+    cap: (n_beams,) a beam whose cap is at least a piece's farthest possible point is
+    not looked at for that piece (a field minus the error: it cannot be exceeded there);
+    -inf everywhere to get every requirement.
 
     seg: (S, 4) piece ends ax ay bx by in the plane; geo: fieldc.verify.arm.beam_geometry.
     Returns (fov overshoot in beam units, lowest and highest beam touched)."""
@@ -95,6 +99,7 @@ def _pose_into(req, seg, radius, px, py, geo, wedge) -> tuple:
             continue
         da = math.hypot(ax - px, ay - py)
         db = math.hypot(bx - px, by - py)
+        reach = max(da, db) + r
         ua = _units(px, py, ax, ay, rot, mirror, start, res, centre)
         cross = (ax - px) * (by - py) - (ay - py) * (bx - px)
         dot = (ax - px) * (bx - px) + (ay - py) * (by - py)
@@ -108,6 +113,8 @@ def _pose_into(req, seg, radius, px, py, geo, wedge) -> tuple:
             k0 = max(0, math.ceil(lo + 0.5))
             k1 = min(n, math.floor(hi + 0.5))
             for k in range(k0, k1 + 1):  # ray k bounds beams k - 1 and k
+                if (k == 0 or cap[k - 1] >= reach) and (k == n or cap[k] >= reach):
+                    continue
                 far = _far(px, py, geo[8 + 4 * k], geo[9 + 4 * k], ax, ay, bx, by, r)
                 if far >= 0.0:
                     if k - 1 >= 0 and far > req[k - 1]:
@@ -122,6 +129,8 @@ def _pose_into(req, seg, radius, px, py, geo, wedge) -> tuple:
         else:
             i0, i1 = max(0, math.ceil(lo)), min(n - 1, math.floor(hi))
             for i in range(i0, i1 + 1):
+                if cap[i] >= reach:
+                    continue
                 far = _far(px, py, geo[10 + 4 * i], geo[11 + 4 * i], ax, ay, bx, by, r)
                 if far > req[i]:
                     req[i] = far
@@ -138,12 +147,13 @@ def _excess(segs, radius, px, py, geo, wedge, error_m, fields_m, field_of_pose, 
     beam = np.full(n_poses, -1, dtype=np.int64)
     over = np.zeros(n_poses)
     per = (n_poses + n_chunks - 1) // n_chunks
+    caps = fields_m - error_m
     for c in nb.prange(n_chunks):
         req = np.full(n, NOTHING)
         for q in range(c * per, min(n_poses, (c + 1) * per)):
-            o, lo, hi = _pose_into(req, segs[q], radius, px, py, geo, wedge)
-            over[q] = o
             f = field_of_pose[q]
+            o, lo, hi = _pose_into(req, segs[q], radius, px, py, geo, wedge, caps[f])
+            over[q] = o
             for i in range(lo, hi + 1):
                 if req[i] >= 0.0:
                     e = req[i] + error_m - fields_m[f, i]
@@ -159,8 +169,9 @@ def _requirements(segs, radius, px, py, geo, wedge, n_beams):
     n_poses = segs.shape[0]
     req = np.full((n_poses, n_beams), NOTHING)
     over = np.zeros(n_poses)
+    every = np.full(n_beams, -np.inf)
     for q in nb.prange(n_poses):
-        o, lo, hi = _pose_into(req[q], segs[q], radius, px, py, geo, wedge)
+        o, lo, hi = _pose_into(req[q], segs[q], radius, px, py, geo, wedge, every)
         over[q] = o
     return req, over
 
@@ -183,7 +194,9 @@ def pose_excess_m(
     fields_m: (n_fields, n_beams) field distances, metres (0 = no field);
     field_of_pose: (n,) int.
     Returns excess_m (n,): max over touched beams of requirement + error - field (-inf
-    when the arm touches no beam), beam (n,) int where it is largest (-1: none), and
+    when the arm touches no beam; a beam whose field lies beyond the farthest point a
+    piece can reach is not evaluated for that piece: it cannot be exceeded there), beam
+    (n,) int where it is largest (-1: none), and
     fov_units (n,): how far (beam units) the arm reaches outside the field of view, 0 if
     not at all, INSIDE if the scanner lies inside the arm.
     """
