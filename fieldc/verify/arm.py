@@ -104,6 +104,15 @@ class Beams:
         return (device - self.start_deg) / self.resolution_deg
 
 
+@nb.njit(cache=True, inline="always")
+def device_units(px, py, x, y, rot, mirror, start, res, centre) -> float:
+    """Beam units of the point (x, y) seen from (px, py), as Beams.units_of (numba)."""
+    plane = math.degrees(math.atan2(y - py, x - px))
+    device = mirror * (plane - rot)
+    device = (device - centre + 180.0) % 360.0 - 180.0 + centre
+    return (device - start) / res
+
+
 def beam_geometry(beams: Beams) -> np.ndarray:
     """The beams as one flat array for the numba routines: rotation, mirror, start,
     resolution, centre (degrees), fov_lo, fov_hi (beam units), n; then, from index 8,

@@ -8,8 +8,8 @@ VERIFY_EPILOG = """\b
 Checks, in order:
   integrity      the files match the certificate's hashes and machine.yaml,
                  fields and distances within the model's limits, lookup complete
-  proof          every cell's swept arm lies inside its field (shapely, own
-                 subdivision; exact at sub-cell centres)
+  proof          every cell's swept arm lies inside its field (closed-form
+                 enclosures confirmed by shapely, own subdivision)
   falsification  random continuous poses and every cell corner, exact geometry
   tightness      mean field area / mean exact hull area (DESIGN section 8)
 Writes OUTDIR/verify.json.

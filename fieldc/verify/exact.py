@@ -23,7 +23,7 @@ import math
 import numba as nb
 import numpy as np
 
-from fieldc.verify.arm import Beams, beam_geometry
+from fieldc.verify.arm import Beams, beam_geometry, device_units
 
 NOTHING = -1.0  # requirement of a beam that sees no part of the arm
 INSIDE = 1.0e9  # fov overshoot (beam units) when the scanner lies inside a piece
@@ -56,14 +56,6 @@ def _far(px, py, dx, dy, ax, ay, bx, by, r) -> float:
                     if 0.0 <= along <= length and t > best:
                         best = t
     return best
-
-
-@nb.njit(cache=True)
-def _units(px, py, x, y, rot_deg, mirror, start_deg, res_deg, centre_deg) -> float:
-    plane = math.degrees(math.atan2(y - py, x - px))
-    device = mirror * (plane - rot_deg)
-    device = (device - centre_deg + 180.0) % 360.0 - 180.0 + centre_deg
-    return (device - start_deg) / res_deg
 
 
 @nb.njit(cache=True)
@@ -100,7 +92,7 @@ def _pose_into(req, seg, radius, px, py, geo, wedge, cap) -> tuple:
         da = math.hypot(ax - px, ay - py)
         db = math.hypot(bx - px, by - py)
         reach = max(da, db) + r
-        ua = _units(px, py, ax, ay, rot, mirror, start, res, centre)
+        ua = device_units(px, py, ax, ay, rot, mirror, start, res, centre)
         cross = (ax - px) * (by - py) - (ay - py) * (bx - px)
         dot = (ax - px) * (bx - px) + (ay - py) * (by - py)
         ub = ua + mirror * math.degrees(math.atan2(cross, dot)) / res

@@ -88,7 +88,8 @@ def verify_build(
         problems += _proof_problems(pr)
         problems += _falsify_problems(fal)
     details["seconds"]["total"] = round(time.monotonic() - started, 3)
-    ok = not problems and all(v in ("ok",) for v in checks.values())
+    # tightness is a measure, not a condition
+    ok = not problems and all(checks[k] == "ok" for k in ("integrity", "proof", "falsification"))
     result = VerifyResult(
         outdir=str(outdir),
         ok=ok,

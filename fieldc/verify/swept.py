@@ -26,6 +26,8 @@ import math
 import numba as nb
 import numpy as np
 
+from fieldc.verify.arm import device_units
+
 SEGMENTS = 64  # arc segments of a tapered capsule (its polygon has SEGMENTS + 2 corners)
 FLOAT_GUARD = 1e-12  # relative and absolute (metres) outward nudge of circumscribed corners
 
@@ -75,14 +77,6 @@ def tapered_capsules_m(
     return out
 
 
-@nb.njit(cache=True, inline="always")
-def _units(px, py, x, y, rot, mirror, start, res, centre) -> float:
-    plane = math.degrees(math.atan2(y - py, x - px))
-    device = mirror * (plane - rot)
-    device = (device - centre + 180.0) % 360.0 - 180.0 + centre
-    return (device - start) / res
-
-
 @nb.njit(cache=True, nogil=True)
 def poly_slack_one(coords, nv, rho, px, py, geo, wedge, units) -> float:
     """Radial slack of one polygon (its first nv corners, coords (>= nv, 2)) in the
@@ -104,7 +98,7 @@ def poly_slack_one(coords, nv, rho, px, py, geo, wedge, units) -> float:
         geo[6],
     )
     n = rho.shape[0]
-    units[0] = _units(px, py, coords[0, 0], coords[0, 1], rot, mirror, start, res, centre)
+    units[0] = device_units(px, py, coords[0, 0], coords[0, 1], rot, mirror, start, res, centre)
     for k in range(nv):
         x0, y0 = coords[k, 0] - px, coords[k, 1] - py
         k1 = (k + 1) % nv
@@ -168,7 +162,7 @@ def disk_slack_one(cx, cy, rr, rho, px, py, geo, wedge) -> float:
     dist = math.hypot(cx - px, cy - py)
     if dist <= rr:
         return -np.inf
-    u = _units(px, py, cx, cy, rot, mirror, start, res, centre)
+    u = device_units(px, py, cx, cy, rot, mirror, start, res, centre)
     half = math.degrees(math.asin(rr / dist)) / res
     lo, hi = u - half, u + half
     if lo < fov_lo or hi > fov_hi:

@@ -1,0 +1,284 @@
+"""Enclosures of what each link sweeps over a cell, and whether they fit its field.
+
+A link is tried whole first when it is a convex outline (the hull of its corners'
+first-order zonotopes, fieldc.verify.zonotope), else (and where that does not fit) piece
+by piece: each piece's first-order hull, and where that does not fit either the tapered
+capsule of the motion bound (fieldc.verify.swept). One enclosure that fits is enough.
+
+An enclosure fits when its exact radial slack is >= 0: its parts are disks and polygons
+whose farthest point in every beam's footprint is computed in closed form. Shapely
+checks the same enclosure as a polygon circumscribing it, in the field's region drawn as
+a polygon inside the true one (fieldc.verify.region): where both agree, two routes say
+so; a shape closer to its field's edge than DISPUTE_M is beyond shapely's resolution and
+the exact check decides alone (counted); a shape the exact check places farther in but
+shapely does not is disputed and not placed (the proof splits it further).
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import shapely
+
+from fieldc.verify.arm import beam_geometry, motion_bound_m, to_plane
+from fieldc.verify.setup import Setup
+from fieldc.verify.swept import (
+    SEGMENTS,
+    disk_slack_m,
+    polygon_slack_m,
+    tangent_quads_m,
+    tapered_capsules_m,
+)
+from fieldc.verify.zonotope import (
+    first_order_hulls,
+    remainder_m,
+    rounded_polygons,
+    rounded_slack_m,
+)
+
+CHUNK = 8192  # cells per work unit
+MIN_RADIUS_M = 1e-6  # keeps every polygon two-dimensional
+DISPUTE_M = 0.005  # shapely's resolution: farther inside than this it must agree
+
+
+class Evaluator:
+    """Checks batches of (sub-)cells link by link.
+
+    run(...) -> ok (n, n_joints) bool and slack_m (n, n_joints) per link (links not asked
+    for: True / inf). A piece is placed when the exact radial slack of one of its
+    enclosures is >= 0 and shapely, given that enclosure's circumscribed polygon and the
+    field's inscribed region, agrees; or, where shapely cannot place it, when it lies
+    within DISPUTE_M of the field's edge (closer than shapely can resolve). Counts:
+    shapes, placed (by the exact check), shapely (confirmed), exact_only (within
+    DISPUTE_M, shapely unable), disputed (farther in, shapely disagrees: not placed).
+    """
+
+    def __init__(self, setup: Setup):
+        self.s = setup
+        self.geo = _geo(setup)
+        self.pos = (float(setup.beams.position_m[0]), float(setup.beams.position_m[1]))
+        self.links = setup.chain.n_joints
+        self.counts = {"shapes": 0, "placed": 0, "shapely": 0, "exact_only": 0, "disputed": 0}
+        self.workers = max(1, min(4, os.cpu_count() or 1))
+        self.pool = ThreadPoolExecutor(max_workers=self.workers)
+        self._local = threading.local()
+        self._warm()
+
+    def _warm(self) -> None:
+        """Compile the numba routines once, on this thread, before the pool uses them."""
+        s = self.s
+        c = np.array([[0.5 * (e[0] + e[-1]) for e in s.edges_deg]])
+        self._chunk(c, np.zeros_like(c), np.zeros(1, dtype=np.int64), list(range(self.links)))
+        self.counts = dict.fromkeys(self.counts, 0)
+
+    def close(self) -> None:
+        self.pool.shutdown()
+
+    def run(self, centres_deg, halves_deg, field, links):
+        n = len(field)
+        starts = list(range(0, n, CHUNK))
+        ok = np.ones((n, self.links), dtype=bool)
+        slack = np.full((n, self.links), np.inf)
+        if not starts:
+            return ok, slack
+        sl = [slice(a, a + CHUNK) for a in starts]
+        parts = self.pool.map(
+            lambda x: self._chunk(centres_deg[x], halves_deg[x], field[x], links), sl
+        )
+        for x, (o, sk, counts) in zip(sl, parts, strict=True):
+            ok[x], slack[x] = o, sk
+            for k, v in counts.items():
+                self.counts[k] += v
+        return ok, slack
+
+    def _chunk(self, centres_deg, halves_deg, field, links):
+        s = self.s
+        n = len(field)
+        regions = getattr(self._local, "regions", None)
+        if regions is None:
+            regions = self._local.regions = s.regions.copy()
+        joints, phi = s.chain.frames(centres_deg)
+        cx = Context(s, regions, self.geo, self.pos, joints, phi, np.radians(halves_deg), field)
+        ok = np.ones((n, self.links), dtype=bool)
+        slack = np.full((n, self.links), np.inf)
+        all_rows = np.arange(n)
+        for m in links:
+            ok[:, m], slack[:, m] = cx.link(m, all_rows)
+        return ok, slack, cx.counts
+
+
+class Context:
+    """One chunk of cells: their centre kinematics and half-widths, and the checks."""
+
+    def __init__(self, s: Setup, regions, geo, pos, joints, phi, h_rad, field):
+        self.s, self.regions, self.geo = s, regions, geo
+        self.px, self.py = pos
+        self.joints, self.phi, self.h, self.field = joints, phi, h_rad, field
+        self.counts = {"shapes": 0, "placed": 0, "shapely": 0, "exact_only": 0, "disputed": 0}
+
+    def slack_args(self, rows):
+        return (
+            self.field[rows],
+            self.regions.radius_m,
+            self.px,
+            self.py,
+            self.geo,
+            self.s.beams.wedge,
+        )
+
+    def judge(self, rows, exact, polygon_of):
+        """exact: (len(rows),) the best exact slack of one shape's enclosures;
+        polygon_of(sub) -> shapely polygons of the enclosure that gave it (sub indexes
+        rows). A shape shapely cannot place counts only within DISPUTE_M of its field's
+        edge (shapely's resolution); farther in, it is disputed and not placed.
+        Returns ok, slack (len(rows),)."""
+        accepted = exact >= 0.0
+        sub = np.flatnonzero(accepted)
+        placed = np.zeros(len(rows), dtype=bool)
+        if len(sub):
+            placed[sub] = self.regions.holds(polygon_of(sub), self.field[rows[sub]])
+        alone = accepted & ~placed
+        disputed = alone & (exact >= DISPUTE_M)
+        c = self.counts
+        c["shapes"] += len(rows)
+        c["placed"] += int(accepted.sum())
+        c["shapely"] += int(placed.sum())
+        c["exact_only"] += int((alone & ~disputed).sum())
+        c["disputed"] += int(disputed.sum())
+        return accepted & ~disputed, exact
+
+    def link(self, m: int, rows):
+        """Verdict and slack of link m for the cells rows: a convex outline is tried
+        whole first; what does not fit is tried piece by piece."""
+        s = self.s
+        outline = next((o for o in s.outlines if o.link == m), None)
+        if outline is None:
+            return self.pieces(m, rows)
+        ok, slack = self.whole_outline(m, outline, rows)
+        miss = np.flatnonzero(~ok)
+        if len(miss):
+            ok2, slack2 = self.pieces(m, rows[miss])
+            k = len(outline.vertices_m)
+            coords = np.ascontiguousarray(
+                to_plane(
+                    self.joints[rows[miss]], self.phi[rows[miss]], np.full(k, m), outline.vertices_m
+                )
+            )
+            ex = polygon_slack_m(coords, *self.slack_args(rows[miss]))
+            ok3, slack3 = self.judge(rows[miss], ex, lambda sub: shapely.polygons(coords[sub]))
+            ok[miss] = ok2 & ok3
+            slack[miss] = np.maximum(slack[miss], np.minimum(slack2, slack3))
+        return ok, slack
+
+    def whole_outline(self, m, outline, rows):
+        s = self.s
+        verts = outline.vertices_m
+        if not _convex(verts):
+            return np.zeros(len(rows), dtype=bool), np.full(len(rows), -np.inf)
+        h = self.h[rows]
+        pts = np.ascontiguousarray(
+            to_plane(self.joints[rows], self.phi[rows], np.full(len(verts), m), verts)
+        )
+        far = float(np.hypot(verts[:, 0], verts[:, 1]).max())
+        rho_z = np.maximum(
+            float(s.fields_margin_m) + remainder_m(s.chain.lengths_m, m, far, h), MIN_RADIUS_M
+        )
+        hull, count = first_order_hulls(pts, self.joints[rows], m + 1, h)
+        exact = rounded_slack_m(hull, count, rho_z, *self.slack_args(rows))
+        return self.judge(
+            rows,
+            exact,
+            lambda sub: shapely.polygons(
+                rounded_polygons(hull[sub], count[sub], rho_z[sub], SEGMENTS)
+            ),
+        )
+
+    def pieces(self, m: int, rows):
+        """Each piece of link m: the first-order hull, and where it does not fit the
+        tapered capsule of the motion bound. All pieces must fit."""
+        s, pc = self.s, self.s.pieces
+        ids = np.flatnonzero(pc.link == m)
+        joints, phi, h = self.joints[rows], self.phi[rows], self.h[rows]
+        link = pc.link[ids]
+        a = to_plane(joints, phi, link, pc.va_m[ids])
+        b = to_plane(joints, phi, link, pc.vb_m[ids])
+        ok = np.ones(len(rows), dtype=bool)
+        slack = np.full(len(rows), np.inf)
+        da = db = None
+        for t, p in enumerate(ids):
+            at, bt = np.ascontiguousarray(a[:, t]), np.ascontiguousarray(b[:, t])
+            e = np.maximum(
+                remainder_m(s.chain.lengths_m, m, float(np.hypot(*pc.va_m[p])), h),
+                remainder_m(s.chain.lengths_m, m, float(np.hypot(*pc.vb_m[p])), h),
+            )
+            rho_z = np.maximum(pc.radius_m[p] + e, MIN_RADIUS_M)
+            hull, count = first_order_hulls(np.stack([at, bt], axis=1), joints, m + 1, h)
+            exact = rounded_slack_m(hull, count, rho_z, *self.slack_args(rows))
+            use_caps = np.zeros(len(rows), dtype=bool)
+            ra = rb = None
+            miss = np.flatnonzero(exact < 0.0)
+            if len(miss):
+                if da is None:
+                    da = motion_bound_m(a, joints, link, h)
+                    db = motion_bound_m(b, joints, link, h)
+                ra = np.maximum(pc.radius_m[p] + da[:, t], MIN_RADIUS_M)
+                rb = np.maximum(pc.radius_m[p] + db[:, t], MIN_RADIUS_M)
+                caps = _capsule_slack(
+                    at[miss], ra[miss], bt[miss], rb[miss], *self.slack_args(rows[miss])
+                )
+                better = caps > exact[miss]
+                exact[miss[better]] = caps[better]
+                use_caps[miss[better]] = True
+
+            def polygon_of(
+                sub,
+                hull=hull,
+                count=count,
+                rho_z=rho_z,
+                use_caps=use_caps,
+                at=at,
+                bt=bt,
+                ra=ra,
+                rb=rb,
+            ):
+                out = np.empty(len(sub), dtype=object)
+                z = ~use_caps[sub]
+                if z.any():
+                    r = sub[z]
+                    out[z] = shapely.polygons(
+                        rounded_polygons(hull[r], count[r], rho_z[r], SEGMENTS)
+                    )
+                if (~z).any():
+                    r = sub[~z]
+                    out[~z] = shapely.polygons(tapered_capsules_m(at[r], ra[r], bt[r], rb[r]))
+                return out
+
+            o, sl = self.judge(rows, exact, polygon_of)
+            ok &= o
+            slack = np.minimum(slack, sl)
+        return ok, slack
+
+
+def _convex(vertices: np.ndarray) -> bool:
+    """Is the polygon convex (all turns one way)?"""
+    d = np.roll(vertices, -1, axis=0) - vertices
+    turn = d[:, 0] * np.roll(d, -1, axis=0)[:, 1] - d[:, 1] * np.roll(d, -1, axis=0)[:, 0]
+    return bool((turn >= 0).all() or (turn <= 0).all())
+
+
+def _capsule_slack(a, ra, b, rb, field, rho, px, py, geo, wedge) -> np.ndarray:
+    """Exact radial slack of tapered capsules: two disks and their tangent quadrilateral."""
+    quad, nested = tangent_quads_m(a, ra, b, rb)
+    exact = np.minimum(
+        disk_slack_m(a, ra, field, rho, px, py, geo, wedge),
+        disk_slack_m(b, rb, field, rho, px, py, geo, wedge),
+    )
+    q = polygon_slack_m(quad, field, rho, px, py, geo, wedge)
+    return np.minimum(exact, np.where(nested, np.inf, q))
+
+
+def _geo(s: Setup) -> np.ndarray:
+    return beam_geometry(s.beams)
