@@ -107,8 +107,8 @@ def poly_slack_one(coords, nv, rho, px, py, geo, wedge, units) -> float:
             return -np.inf
         turn = math.degrees(math.atan2(x0 * y1 - y0 * x1, x0 * x1 + y0 * y1))
         units[k + 1] = units[k] + mirror * turn / res
-    if abs(units[nv] - units[0]) > 180.0 / res:
-        return -np.inf  # the polygon winds around the scanner
+    if abs(units[nv] - units[0]) > 90.0 / res:
+        return -np.inf  # the polygon winds around the scanner (or runs through it)
     slack = np.inf
     for k in range(nv):
         u = units[k]

@@ -207,3 +207,41 @@ def test_missing_folder_is_bad_input(tmp_path):
     code, _, err = run_verify(tmp_path / "nowhere")
     assert code == 1
     assert "no such folder" in err
+
+
+def test_latency_changed_in_certificate(builds, tmp_path):
+    import shutil
+
+    folder = tmp_path / "latency"
+    shutil.copytree(builds["latency"], folder)
+    cert = load(folder, "certificate.json")
+    cert["inputs"]["latency_s"] = 0.0
+    (folder / "certificate.json").write_text(json.dumps(cert))
+    code, _, err = run_verify(folder)
+    assert code == 3
+    assert "inputs.latency_s is 0.0, machine.yaml switching.latency is 0.05" in err
+
+
+def test_widening_is_applied(small):
+    """The same fields with switching latency added to machine.yaml (hashes and inputs
+    updated as the build would write them): every cell now has to be covered 5 deg
+    wider on each joint, which the fields were not made for."""
+    import hashlib
+
+    text = (small / "machine.yaml").read_text()
+    text = text.replace("step: 6\n", "step: 6\n      max_speed: 50\n")
+    text = text.replace("step: 10\n", "step: 10\n      max_speed: 50\n")
+    text += "switching:\n  latency: 0.1\n"
+    (small / "machine.yaml").write_text(text)
+    cert = load(small, "certificate.json")
+    cert["hashes"]["machine.yaml"] = "sha256:" + hashlib.sha256(text.encode()).hexdigest()
+    cert["inputs"]["latency_s"] = 0.1
+    cert["inputs"]["max_speed_deg_s"] = [50.0, 50.0]
+    (small / "certificate.json").write_text(json.dumps(cert))
+    code, out, err = run_verify(small, "--json")
+    assert code == 3
+    doc = json.loads(out)
+    assert doc["checks"]["integrity"] == "ok"
+    assert doc["checks"]["proof"] in ("failed", "not proved")
+    # the plain cells are still covered: only the widening fails
+    assert doc["checks"]["falsification"] == "ok"
