@@ -79,6 +79,13 @@ class Table:
                 True,
             ),
             Target(
+                "  the same with the kernel on 1 thread",
+                v("shapely.thor.ratio_subset_1t"),
+                300,
+                "x",
+                True,
+            ),
+            Target(
                 "thor envelope (exact, 2 threads) / compiled C (1 core)",
                 v("c.thor.ratio_kernel"),
                 0.5,

@@ -7,7 +7,15 @@ import time
 
 import numpy as np
 import pytest
-from bench_setup import MACHINES, N_GROUPS, best_time, blocks, exact_rate, machine_setup
+from bench_setup import (
+    MACHINES,
+    N_GROUPS,
+    best_time,
+    blocks,
+    exact_rate,
+    machine_setup,
+    threads,
+)
 from bench_table import TABLE
 from paper_shapely import NONE, farthest_hits_m
 
@@ -87,8 +95,10 @@ def test_recipe_throughput(name):
 
     group = blocks(SUBSET)
     s.kernel.exact(centres[:64], group[:64], N_GROUPS)
-    kernel_s, _ = best_time(lambda: s.kernel.exact(centres, group, N_GROUPS), 10)
-    kernel_rate = cell_beams / kernel_s
+    kernel_s = {}
+    for n in (2, 1):
+        with threads(n):
+            kernel_s[n], _ = best_time(lambda: s.kernel.exact(centres, group, N_GROUPS), 10)
     full_rate = exact_rate(name, 2).cell_beams_per_s
 
     TABLE.add(
@@ -99,22 +109,25 @@ def test_recipe_throughput(name):
         "M cell-beams/s",
         f"{recipe_s:.1f} s",
     )
-    TABLE.add(
-        "shapely",
-        f"shapely.{name}.kernel_subset",
-        f"{name}: Kernel.exact, same cells",
-        kernel_rate / 1e6,
-        "M cell-beams/s",
-        f"2 threads, best of 10: {kernel_s * 1e3:.1f} ms",
-    )
-    TABLE.add(
-        "shapely",
-        f"shapely.{name}.ratio_subset",
-        f"{name}: kernel / shapely, same cells",
-        kernel_rate / recipe_rate,
-        "x",
-        "the kernel: wedges, capsules; shapely: rays, lines",
-    )
+    for n, label in ((2, "2 threads"), (1, "1 thread")):
+        suffix = "" if n == 2 else "_1t"
+        rate = cell_beams / kernel_s[n]
+        TABLE.add(
+            "shapely",
+            f"shapely.{name}.kernel_subset{suffix}",
+            f"{name}: Kernel.exact, same cells, {label}",
+            rate / 1e6,
+            "M cell-beams/s",
+            f"best of 10: {kernel_s[n] * 1e3:.1f} ms",
+        )
+        TABLE.add(
+            "shapely",
+            f"shapely.{name}.ratio_subset{suffix}",
+            f"{name}: kernel ({label}) / shapely, same cells",
+            rate / recipe_rate,
+            "x",
+            "kernel: wedges around capsules; shapely: rays on centre lines" if n == 2 else "",
+        )
     TABLE.add(
         "shapely",
         f"shapely.{name}.ratio_all",
