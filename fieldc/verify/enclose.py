@@ -221,7 +221,7 @@ class Context:
             ra = rb = None
             miss = np.flatnonzero(exact < 0.0)
             if len(miss):
-                if da is None:
+                if da is None or db is None:
                     da = motion_bound_m(a, joints, link, h)
                     db = motion_bound_m(b, joints, link, h)
                 ra = np.maximum(pc.radius_m[p] + da[:, t], MIN_RADIUS_M)

@@ -343,13 +343,17 @@ def _inputs(m: Machine, cert: dict, paper: bool, n_fields: int | None, problems:
             problems.append(
                 f"{where}: inputs.{key} is {inp.get(key)}, machine.yaml {yaml_key} is {want:g}"
             )
-    texts = {"outside": m.outside, "clustering": m.clustering.method, "seed": m.clustering.seed}
+    texts: dict[str, object] = {
+        "outside": m.outside,
+        "clustering": m.clustering.method,
+        "seed": m.clustering.seed,
+    }
     if not paper:
         texts["footprint"] = f.footprint
-    for key, want in texts.items():
-        if inp.get(key) != want:
+    for key, value in texts.items():
+        if inp.get(key) != value:
             problems.append(
-                f"{where}: inputs.{key} is {inp.get(key)!r}, machine.yaml says {want!r}"
+                f"{where}: inputs.{key} is {inp.get(key)!r}, machine.yaml says {value!r}"
             )
     speeds = [j.max_speed_deg_s for j in m.arm.joints]
     got = inp.get("max_speed_deg_s")
