@@ -97,6 +97,7 @@ class Rate:
     seconds: float  # best wall time of one call over all the cells
     cell_beams_per_s: float
     result: tuple  # the kernel call's return value
+    load: str  # the 1-minute load average right after the measurement
 
 
 def repeats_for(cell_beams: int) -> int:
@@ -112,7 +113,7 @@ def exact_rate(name: str, n_threads: int) -> Rate:
     s.kernel.exact(s.centres_deg[:64], s.group[:64], N_GROUPS)
     with threads(n_threads):
         sec, res = best_time(lambda: s.kernel.exact(s.centres_deg, s.group, N_GROUPS), repeats)
-    return Rate(sec, s.cell_beams / sec, res)
+    return Rate(sec, s.cell_beams / sec, res, load_1min())
 
 
 @functools.cache
@@ -127,11 +128,16 @@ def bounded_rate(name: str, n_threads: int) -> Rate:
         sec, res = best_time(
             lambda: s.kernel.bounded(s.centres_deg, s.halves_deg, s.group, lower, tol), repeats
         )
-    return Rate(sec, s.cell_beams / sec, res)
+    return Rate(sec, s.cell_beams / sec, res, load_1min())
 
 
 def max_threads() -> int:
     return numba.config.NUMBA_NUM_THREADS
+
+
+def load_1min() -> str:
+    """For the notes of timed rows: other work on the same cores slows them down."""
+    return f"load {os.getloadavg()[0]:.1f}"
 
 
 def load_average() -> str:

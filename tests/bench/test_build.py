@@ -7,7 +7,7 @@ import json
 import subprocess
 
 import pytest
-from bench_setup import REPO, machine_path
+from bench_setup import REPO, load_1min, machine_path
 from bench_table import TABLE
 from child_usage import fieldc_command, run_measured
 
@@ -30,7 +30,7 @@ def thor_build(tmp_path_factory):
 def note_of(usage) -> str:
     if usage.timed_out:
         return f"killed at the {TIMEOUT_S:.0f} s timeout"
-    return f"exit {usage.rc}; cpu {usage.cpu_s:.1f} s"
+    return f"exit {usage.rc}; cpu {usage.cpu_s:.1f} s; {load_1min()} after"
 
 
 def test_build_thor(thor_build):

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from bench_setup import MACHINES, N_GROUPS, exact_rate, machine_setup
+from bench_setup import MACHINES, N_GROUPS, exact_rate, load_1min, machine_setup
 from bench_table import TABLE
 from c_envelope import compile_reference, compiler, run_reference, write_problem
 
@@ -52,7 +52,7 @@ def test_c_reference(name, exe, tmp_path):
         f"{name}: C exact pass, 1 core, all cells",
         c_rate / 1e6,
         "M cell-beams/s",
-        f"{c.seconds:.2f} s; group maxima = Kernel.exact's to {diff:.1e} m",
+        f"{c.seconds:.2f} s; group maxima = Kernel.exact's to {diff:.1e} m; {load_1min()}",
     )
     TABLE.add("c", f"c.{name}.ratio_kernel", f"{name}: kernel 2 threads / C", k2 / c_rate, "")
     TABLE.add("c", f"c.{name}.ratio_kernel_1t", f"{name}: kernel 1 thread / C", k1 / c_rate, "")

@@ -10,7 +10,13 @@ import sys
 
 import numpy as np
 import pytest
-from bench_setup import MACHINES, bounded_rate, exact_rate, machine_path, machine_setup
+from bench_setup import (
+    MACHINES,
+    bounded_rate,
+    exact_rate,
+    machine_path,
+    machine_setup,
+)
 from bench_table import TABLE
 
 from fieldc.envelope import NONE
@@ -79,7 +85,7 @@ def test_exact_throughput(name):
     # the lower bound does not depend on the thread count
     np.testing.assert_array_equal(both.result[0], one.result[0])
     assert (both.result[0] > NONE).any()
-    note = f"{s.n_cells:,} cells x {s.n_beams} beams: best {both.seconds:.2f} s"
+    note = f"{s.n_cells:,} cells x {s.n_beams} beams: best {both.seconds:.2f} s; {both.load}"
     TABLE.add(
         "envelope",
         f"envelope.{name}.exact_2t",
@@ -94,7 +100,7 @@ def test_exact_throughput(name):
         f"{name}: Kernel.exact, 1 thread",
         one.cell_beams_per_s / 1e6,
         "M cell-beams/s",
-        f"2 threads / 1 = {both.cell_beams_per_s / one.cell_beams_per_s:.2f}",
+        f"2 threads / 1 = {both.cell_beams_per_s / one.cell_beams_per_s:.2f}; {one.load}",
     )
 
 
@@ -114,5 +120,6 @@ def test_bounded_throughput(name):
         f"{name}: Kernel.bounded, 2 threads",
         rate.cell_beams_per_s / 1e6,
         "M cell-beams/s",
-        f"{rate.seconds:.2f} s; {reject.mean():.0%} of cells rejected at tol {tol:g} m",
+        f"{rate.seconds:.2f} s; {reject.mean():.0%} of cells rejected at tol {tol:g} m; "
+        f"{rate.load}",
     )

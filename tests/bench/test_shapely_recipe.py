@@ -13,6 +13,7 @@ from bench_setup import (
     best_time,
     blocks,
     exact_rate,
+    load_1min,
     machine_setup,
     threads,
 )
@@ -107,7 +108,7 @@ def test_recipe_throughput(name):
         f"{name}: shapely recipe, {SUBSET:,} random cells",
         recipe_rate / 1e6,
         "M cell-beams/s",
-        f"{recipe_s:.1f} s",
+        f"{recipe_s:.1f} s; {load_1min()}",
     )
     for n, label in ((2, "2 threads"), (1, "1 thread")):
         suffix = "" if n == 2 else "_1t"
