@@ -12,6 +12,7 @@ import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -21,24 +22,25 @@ from fieldc.progress import QUIET, Progress
 
 @dataclass(frozen=True)
 class State:
-    """What the stages have found so far (None = not yet)."""
+    """What the stages have found so far; a field is None until its stage has run, so
+    stage outputs are typed Any here and documented by comment."""
 
     machine_path: str
     method: str
     out_dir: Path | None
     source_bytes: bytes = b""
-    machine: Machine | None = None
-    grid: object = None  # fieldc.cells.Grid
-    group: np.ndarray | None = None  # (n_cells,) field of each lookup cell
+    machine: Any = None  # fieldc.machine.Machine
+    grid: Any = None  # fieldc.cells.Grid
+    group: Any = None  # (n_cells,) int64: the field of each lookup cell
     n_groups: int = 0
-    kernel: object = None  # fieldc.envelope.Kernel
-    lower_m: np.ndarray | None = None  # (n_groups, n_beams) exact, sampled poses
-    refined: object = None  # fieldc.refine.Refined
-    requirements_m: np.ndarray | None = None  # (n_fields, n_beams), bounded
-    distances_mm: np.ndarray | None = None  # (n_fields, n_beams)
+    kernel: Any = None  # fieldc.envelope.Kernel
+    lower_m: Any = None  # (n_groups, n_beams) float64: exact, sampled poses
+    refined: Any = None  # fieldc.refine.Refined
+    requirements_m: Any = None  # (n_fields, n_beams) float64: bounded
+    distances_mm: Any = None  # (n_fields, n_beams) int64
     fallback: int | None = None  # index of the field reserved for outside poses
     near_m: float = math.inf  # closest approach of the arm to the scanner (sampled)
-    near_pose: np.ndarray | None = None
+    near_pose: Any = None  # (n_joints,) degrees
     warnings: tuple[str, ...] = ()
     files: dict = field(default_factory=dict)
 

@@ -157,5 +157,6 @@ def requirements(a, ra: float, b, rb: float, beams):
     from fieldc.envelope import geo_of
 
     geo, ub, uc = geo_of(beams)
-    return _requirements(float(a[0]), float(a[1]), float(ra), float(b[0]), float(b[1]),
-                         float(rb), geo, ub, uc)
+    return _requirements(
+        float(a[0]), float(a[1]), float(ra), float(b[0]), float(b[1]), float(rb), geo, ub, uc
+    )

@@ -79,8 +79,8 @@ def emit_json(data: object) -> None:
 def build(machine_file: str, out_dir: str | None, method: str, quiet: bool, as_json: bool):
     """Build MACHINE_FILE into an output folder: machine.yaml, fields.json, lookup.json,
     certificate.json, fields.cola, summary.txt, report.html."""
-    from fieldc.progress import Progress
     from fieldc.build import build_machine_file
+    from fieldc.progress import Progress
 
     progress = Progress(enabled=not quiet)
     summary = build_machine_file(machine_file, out_dir, method=method, progress=progress)

@@ -329,7 +329,11 @@ def geo_of(beams: Beams):
         float(beams.mirror),
         bool(beams.wedge),
     )
-    return geo, np.ascontiguousarray(beams.boundary_dirs()), np.ascontiguousarray(beams.centre_dirs())
+    return (
+        geo,
+        np.ascontiguousarray(beams.boundary_dirs()),
+        np.ascontiguousarray(beams.centre_dirs()),
+    )
 
 
 class Kernel:

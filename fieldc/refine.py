@@ -130,10 +130,11 @@ def fov_error(poses: np.ndarray, status: np.ndarray, describe_pose, where: str =
     more = f" (and {len(poses) - 3} more poses)" if len(poses) > 3 else ""
     if (status & INSIDE).any():
         return InputError(
-            f"{where}scanner.position: the dilated arm reaches the scanner itself at {shown}{more}: no field can "
-            "protect that pose; move the scanner or reduce the margin"
+            f"{where}scanner.position: the dilated arm reaches the scanner itself at "
+            f"{shown}{more}: no field can protect that pose; move the scanner or reduce "
+            "the margin"
         )
     return InputError(
-        f"{where}scanner.fov: the arm leaves the scanner's field of view at {shown}{more}: widen fov or move "
-        "the scanner"
+        f"{where}scanner.fov: the arm leaves the scanner's field of view at {shown}{more}: "
+        "widen fov or move the scanner"
     )

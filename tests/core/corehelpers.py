@@ -159,10 +159,16 @@ def small_machine(lengths, widths, ranges, steps, position, rotation=-90.0, outl
     return Machine(
         name=name,
         arm=Arm(joints=tuple(joints)),
-        scanner=Scanner(MODELS[model], tuple(position), rotation, mirrored, resolution,
-                        tuple(fov), "host"),  # fmt: skip
-        fields=FieldsSpec(count=count, margin_m=margin, measurement_error_m=0.06,
-                          footprint=footprint, tolerance_m=tolerance),  # fmt: skip
+        scanner=Scanner(
+            MODELS[model], tuple(position), rotation, mirrored, resolution, tuple(fov), "host"
+        ),  # fmt: skip
+        fields=FieldsSpec(
+            count=count,
+            margin_m=margin,
+            measurement_error_m=0.06,
+            footprint=footprint,
+            tolerance_m=tolerance,
+        ),  # fmt: skip
         switching=Switching(latency_s=latency),
     )
 

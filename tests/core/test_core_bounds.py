@@ -6,16 +6,16 @@ from __future__ import annotations
 
 import numpy as np
 import shapely
+from corehelpers import binned_max, capsule_gap, circle, in_view, link_frames, make_beams, segment
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from corehelpers import binned_max, capsule_gap, circle, in_view, link_frames, make_beams, segment
 from fieldc import sweep
+from fieldc.catalog import MODELS
 from fieldc.envelope import Kernel
 from fieldc.geometry import make_beams as machine_beams
 from fieldc.geometry import make_pieces
 from fieldc.machine import Arm, Joint, Link, Machine, Scanner
-from fieldc.catalog import MODELS
 
 BUCKET = ((0.0, -0.3), (1.2, 0.0), (0.9, 0.7), (0.1, 0.4))
 
@@ -58,8 +58,8 @@ def body_points(machine: Machine, pose_deg: np.ndarray, piece: int, pieces) -> n
 @given(machines(), st.data())
 def test_every_pose_of_a_cell_lies_in_both_bounds(machine, data):
     pieces = make_pieces(machine)
-    kernel = Kernel(pieces, machine_beams(machine),
-                    np.array([j.link.length_m for j in machine.arm.joints]), machine.arm.base_m)  # fmt: skip
+    lengths = np.array([j.link.length_m for j in machine.arm.joints])
+    kernel = Kernel(pieces, machine_beams(machine), lengths, machine.arm.base_m)
     n = len(machine.arm.joints)
     centre = np.array([data.draw(st.floats(j.min_deg, j.max_deg)) for j in machine.arm.joints])
     half = np.array([data.draw(st.floats(0.0, 20.0)) for _ in range(n)])
@@ -84,7 +84,7 @@ def test_the_hull_is_much_thinner_than_the_capsule_for_a_long_arm():
     # is thin along the arm (the first-order motion is across it)
     machine = Machine(
         "m",
-        Arm((Joint("a", 0, 10, 2, Link(4.0, width_m=0.2)), Joint("b", 0, 10, 2, Link(4.0, width_m=0.2)))),
+        Arm(tuple(Joint(n, 0, 10, 2, Link(4.0, width_m=0.2)) for n in "ab")),
         Scanner(MODELS["LMS111"], (-1.0, 1.0)),
     )  # fmt: skip
     pieces = make_pieces(machine)

@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 import yaml
 from click.testing import CliRunner
+from corehelpers import beam_index, beams_of_fields_doc, dilated_arm_points, field_of_pose, in_view
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from corehelpers import beam_index, beams_of_fields_doc, dilated_arm_points, field_of_pose, in_view
 from fieldc.cli import main
 from fieldc.machine import load_machine
 
@@ -122,8 +122,10 @@ def small_machine_docs(draw):
             "name": f"j{k}",
             "range": [lo, lo + width],
             "step": draw(st.sampled_from([5.0, 10.0])),
-            "link": {"length": draw(st.sampled_from([0.6, 1.0, 1.5])),
-                     "width": draw(st.sampled_from([0.1, 0.3]))},  # fmt: skip
+            "link": {
+                "length": draw(st.sampled_from([0.6, 1.0, 1.5])),
+                "width": draw(st.sampled_from([0.1, 0.3])),
+            },  # fmt: skip
         }
         joints.append(joint)
     if draw(st.booleans()):
@@ -131,16 +133,25 @@ def small_machine_docs(draw):
     return {
         "name": "gen",
         "arm": {"joints": joints},
-        "scanner": {"model": "LMS151", "position": [-1.5, draw(st.sampled_from([0.0, 1.5]))],
-                    "rotation": -90, "mirrored": draw(st.booleans()),
-                    "fov": [-45, 225] if not draw(st.booleans()) else [-40, 220]},  # fmt: skip
-        "fields": {"count": draw(st.integers(1, 4)), "margin": draw(st.sampled_from([0.0, 0.2])),
-                   "footprint": draw(st.sampled_from(["wedge", "wedge", "ray"])),
-                   "tolerance": 0.03},  # fmt: skip
+        "scanner": {
+            "model": "LMS151",
+            "position": [-1.5, draw(st.sampled_from([0.0, 1.5]))],
+            "rotation": -90,
+            "mirrored": draw(st.booleans()),
+            "fov": [-45, 225] if not draw(st.booleans()) else [-40, 220],
+        },  # fmt: skip
+        "fields": {
+            "count": draw(st.integers(1, 4)),
+            "margin": draw(st.sampled_from([0.0, 0.2])),
+            "footprint": draw(st.sampled_from(["wedge", "wedge", "ray"])),
+            "tolerance": 0.03,
+        },  # fmt: skip
     }
 
 
-@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(
+    max_examples=6, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
 @given(small_machine_docs())
 def test_generated_machines_are_covered_or_refused(tmp_path, doc):
     import tempfile
@@ -263,7 +274,9 @@ def test_refuses_to_replace_a_folder_that_is_not_a_build(tmp_path):
     out = tmp_path / "home"
     out.mkdir()
     (out / "notes.txt").write_text("mine")
-    result = CliRunner().invoke(main, ["build", str(ROOT / "machines/paper-3link.yaml"), "-o", str(out)])
+    result = CliRunner().invoke(
+        main, ["build", str(ROOT / "machines/paper-3link.yaml"), "-o", str(out)]
+    )
     assert result.exit_code == 1
     assert "not a fieldc build folder" in result.output
     assert (out / "notes.txt").read_text() == "mine"
@@ -271,7 +284,15 @@ def test_refuses_to_replace_a_folder_that_is_not_a_build(tmp_path):
 
 def test_json_summary_on_stdout(tmp_path):
     result = CliRunner().invoke(
-        main, ["build", str(ROOT / "machines/paper-3link.yaml"), "-o", str(tmp_path / "o"), "--json", "-q"]
+        main,
+        [
+            "build",
+            str(ROOT / "machines/paper-3link.yaml"),
+            "-o",
+            str(tmp_path / "o"),
+            "--json",
+            "-q",
+        ],
     )
     assert result.exit_code == 0
     summary = json.loads(result.output)

@@ -6,9 +6,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from hypothesis import assume, example, given, settings
-from hypothesis import strategies as st
-
 from corehelpers import (
     binned_max,
     capsule_gap,
@@ -17,6 +14,9 @@ from corehelpers import (
     make_beams,
     ray_far_brute,
 )
+from hypothesis import assume, example, given, settings
+from hypothesis import strategies as st
+
 from fieldc import capsule
 
 coord = st.floats(-6.0, 6.0, allow_nan=False)
@@ -29,8 +29,9 @@ def scanner_setups():
         st.tuples(coord, coord),  # position
         st.floats(-180.0, 180.0),  # rotation: fields of view that wrap past +-180
         st.booleans(),  # mirrored
-        st.sampled_from([(-45.0, 225.0, 0.5), (-45.0, 225.0, 0.25), (0.0, 90.0, 1.0),
-                         (-5.0, 185.0, 1 / 3)]),  # fmt: skip
+        st.sampled_from(
+            [(-45.0, 225.0, 0.5), (-45.0, 225.0, 0.25), (0.0, 90.0, 1.0), (-5.0, 185.0, 1 / 3)]
+        ),  # fmt: skip
     )
 
 
