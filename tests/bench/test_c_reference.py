@@ -5,7 +5,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from bench_setup import MACHINES, N_GROUPS, exact_rate, load_1min, machine_setup
+from bench_setup import (
+    MACHINES,
+    N_GROUPS,
+    exact_rate,
+    load_1min,
+    machine_setup,
+    repeats_for,
+)
 from bench_table import TABLE
 from c_envelope import compile_reference, compiler, run_reference, write_problem
 
@@ -35,7 +42,7 @@ def test_c_reference(name, exe, tmp_path):
         s.group,
         N_GROUPS,
     )
-    c = run_reference(exe, problem, result, s.n_cells, N_GROUPS, s.n_beams, repeats=2)
+    c = run_reference(exe, problem, result, s.n_cells, N_GROUPS, s.n_beams, repeats_for(s.cell_beams))
     lower, status, near, far = exact_rate(name, 2).result
     np.testing.assert_allclose(c.lower_m, lower, atol=1e-6, rtol=0)
     np.testing.assert_array_equal(c.status, status)
