@@ -42,7 +42,8 @@ def test_c_reference(name, exe, tmp_path):
         s.group,
         N_GROUPS,
     )
-    c = run_reference(exe, problem, result, s.n_cells, N_GROUPS, s.n_beams, repeats_for(s.cell_beams))
+    repeats = repeats_for(s.cell_beams)
+    c = run_reference(exe, problem, result, s.n_cells, N_GROUPS, s.n_beams, repeats)
     lower, status, near, far = exact_rate(name, 2).result
     np.testing.assert_allclose(c.lower_m, lower, atol=1e-6, rtol=0)
     np.testing.assert_array_equal(c.status, status)
