@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import os
 import platform
+import subprocess
 
 import numba
 import numpy as np
@@ -13,9 +14,24 @@ from bench_setup import REPO, load_average, max_threads
 from bench_table import TABLE
 
 
+def commit() -> str:
+    """The commit measured, and whether fieldc/ differs from it."""
+    try:
+        head = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True, text=True
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "fieldc"], cwd=REPO, capture_output=True, text=True
+        ).stdout.strip()
+    except OSError:
+        return "unknown"
+    return f"{head} (fieldc/ modified)" if dirty else head
+
+
 def pytest_sessionstart(session) -> None:
     TABLE.context.update(
         {
+            "commit": commit(),
             "cpus": os.cpu_count(),
             "numba threads": max_threads(),
             "load average at start (1, 5, 15 min)": load_average(),
