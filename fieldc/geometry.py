@@ -23,15 +23,12 @@ class Pieces:
     """link: (S,) int64, the link each piece belongs to
     va_m, vb_m: (S, 2) float64, piece ends in the link frame, metres
     r0_m: (S,) float64, base radius (half width + margin, or margin), metres
-    lever_m: (S, n_joints) float64, for joint j <= link: distance bound from joint j to
-        the piece (sum of link lengths j..link-1 plus the farther end's |v|); 0 for j > link
     """
 
     link: np.ndarray
     va_m: np.ndarray
     vb_m: np.ndarray
     r0_m: np.ndarray
-    lever_m: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -70,11 +67,8 @@ class Beams:
 
 def make_pieces(machine: Machine, margin_m: float | None = None) -> Pieces:
     margin = machine.fields.margin_m if margin_m is None else margin_m
-    joints = machine.arm.joints
-    n_joints = len(joints)
-    lengths = [j.link.length_m for j in joints]
-    link, va, vb, r0, lever = [], [], [], [], []
-    for m, joint in enumerate(joints):
+    link, va, vb, r0 = [], [], [], []
+    for m, joint in enumerate(machine.arm.joints):
         body = joint.link
         if body.outline_m is not None:
             pts = list(body.outline_m)
@@ -88,14 +82,11 @@ def make_pieces(machine: Machine, margin_m: float | None = None) -> Pieces:
             va.append(a)
             vb.append(b)
             r0.append(radius)
-            far = max(math.hypot(*a), math.hypot(*b))
-            lever.append([sum(lengths[j:m]) + far if j <= m else 0.0 for j in range(n_joints)])
     return Pieces(
         link=np.array(link, dtype=np.int64),
         va_m=np.array(va, dtype=np.float64),
         vb_m=np.array(vb, dtype=np.float64),
         r0_m=np.array(r0, dtype=np.float64),
-        lever_m=np.array(lever, dtype=np.float64),
     )
 
 

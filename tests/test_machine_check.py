@@ -847,6 +847,8 @@ FINITE = st.floats(-1e4, 1e4, allow_nan=False, allow_infinity=False)
 @st.composite
 def valid_joint(draw, index: int):
     lo, hi = sorted((draw(FINITE), draw(FINITE)))
+    if hi - lo < 1e-6:  # a subnormal width once drew a step of 0 (width / 1000 underflows)
+        hi = lo
     width = hi - lo
     if width > 0:
         step = draw(st.floats(width / 1000, width, allow_nan=False))
