@@ -121,11 +121,14 @@ def piece_capsule(s, h, bounded, arm, phi, jx, jy, dcum, chords, own):
 
 
 @nb.njit(cache=True)
-def _cell_requirements(c, h, bounded, arm, geo, ub, uc, scratch):
+def _cell_requirements(c, h, bounded, arm, geo, ub, uc, scratch, enough):
     """Requirements of one cell (bounded) or pose (not bounded) into buf (n_beams,),
     NONE where nothing; who[i] = the piece that set buf[i]; work[s, j] = joint j's share
     of piece s's displacement. buf, cand, piece_c, piece_z are all NONE on entry; buf
     is NONE outside the returned range on exit, the others everywhere.
+    enough: (n_beams,) a piece whose capsule bound is at most this on all its beams
+    skips the (costlier) hull bound; the cell's acceptance against lower + tolerance
+    cannot change by it (pass -inf everywhere to always take the smaller bound).
     Returns (lo, hi, status, near): the beam range written, status bits, and the
     nearest distance from P to any piece."""
     buf, who, work, sc, cand, piece_c, piece_z = scratch
@@ -157,12 +160,23 @@ def _cell_requirements(c, h, bounded, arm, geo, ub, uc, scratch):
             dlo, dhi = capsule.span(ax, ay, ra, bx, by, rb, geo)
             caps_ok = in_view(dlo, dhi, geo)
             ci0, ci1 = beam_range(dlo, dhi, geo)
+        # the capsule's values first: enough on its own where it already passes
+        caps_done = False
+        easy = False
+        if bounded and caps_ok and ci1 >= ci0:
+            capsule.beams_into(ax, ay, ra, bx, by, rb, tang, tx, ci0, ci1, geo, ub, uc, piece_c)
+            caps_done = True
+            easy = True
+            for i in range(ci0, ci1 + 1):
+                if piece_c[i] > enough[i]:
+                    easy = False
+                    break
         # bound 2: the first-order hull (cells only)
         zono_ok = False
         z_inside = False
         nh, rz = 0, 0.0
         zi0, zi1 = 0, -1
-        if bounded:
+        if bounded and not easy:
             na = math.hypot(va[s, 0], va[s, 1])
             nb2 = math.hypot(vb[s, 0], vb[s, 1])
             nh, e = sweep.zonotope_hull(ax, ay, bx, by, na, nb2, m, jx, jy, h, lengths, sc, hx, hy)
@@ -183,11 +197,10 @@ def _cell_requirements(c, h, bounded, arm, geo, ub, uc, scratch):
             i0, i1 = ci0, ci1
         else:
             i0, i1 = zi0, zi1
-        if i1 < i0:
-            continue
-        lo_all = min(lo_all, i0)
-        hi_all = max(hi_all, i1)
-        if caps_ok:
+        if i1 >= i0:
+            lo_all = min(lo_all, i0)
+            hi_all = max(hi_all, i1)
+        if caps_ok and not caps_done and i1 >= i0:
             capsule.beams_into(ax, ay, ra, bx, by, rb, tang, tx, i0, i1, geo, ub, uc, piece_c)
         if zono_ok:
             sweep.hull_beams_into(hx, hy, nh, rz, i0, i1, geo, ub, uc, cand, piece_z)
@@ -198,11 +211,12 @@ def _cell_requirements(c, h, bounded, arm, geo, ub, uc, scratch):
                 v = piece_c[i]
             else:
                 v = piece_z[i]
-            piece_c[i] = NONE
             piece_z[i] = NONE
             if v > buf[i]:
                 buf[i] = v
                 who[i] = s
+        for i in range(min(i0, ci0), max(i1, ci1) + 1):
+            piece_c[i] = NONE
     return lo_all, hi_all, status, near
 
 
@@ -229,11 +243,14 @@ def _exact_pass(centres, group, n_groups, arm, geo, ub, uc, n_chunks):
     near = np.empty(n)
     far = np.empty(n)
     zero = np.zeros(n_joints)
+    never = np.full(n_beams, -np.inf)
     for t in nb.prange(n_chunks):
         scratch = _scratch(n_beams, arm[0].shape[0], n_joints)
         buf = scratch[0]
         for k in range(t * n // n_chunks, (t + 1) * n // n_chunks):
-            lo, hi, st, nr = _cell_requirements(centres[k], zero, False, arm, geo, ub, uc, scratch)
+            lo, hi, st, nr = _cell_requirements(
+                centres[k], zero, False, arm, geo, ub, uc, scratch, never
+            )
             status[k] = st
             near[k] = nr
             g = group[k]
@@ -256,11 +273,14 @@ def _exact_cells(centres, arm, geo, ub, uc, n_chunks):
     n_beams = geo[4]
     res = np.full((n, n_beams), np.float32(NONE))
     zero = np.zeros(n_joints)
+    never = np.full(n_beams, -np.inf)
     for t in nb.prange(n_chunks):
         scratch = _scratch(n_beams, arm[0].shape[0], n_joints)
         buf = scratch[0]
         for k in range(t * n // n_chunks, (t + 1) * n // n_chunks):
-            lo, hi, _, _ = _cell_requirements(centres[k], zero, False, arm, geo, ub, uc, scratch)
+            lo, hi, _, _ = _cell_requirements(
+                centres[k], zero, False, arm, geo, ub, uc, scratch, never
+            )
             for i in range(lo, hi + 1):
                 res[k, i] = buf[i]
                 buf[i] = NONE
@@ -283,13 +303,17 @@ def _bounded_pass(centres, halves, group, n_groups, lower, tol, accept_all, arm,
     reject = np.zeros(n, dtype=np.bool_)
     split = np.zeros(n, dtype=np.int64)
     status = np.zeros(n, dtype=np.int64)
+    # a piece whose capsule bound stays within lower + tol needs no hull (see there)
+    enough = np.full((n_groups, n_beams), -np.inf)
+    if not accept_all:
+        enough = lower + tol
     for t in nb.prange(n_chunks):
         scratch = _scratch(n_beams, n_pieces, n_joints)
         buf, who, work = scratch[0], scratch[1], scratch[2]
         moves = np.empty(n_pieces)
         for k in range(t * n // n_chunks, (t + 1) * n // n_chunks):
             lo, hi, st, _ = _cell_requirements(centres[k], halves[k], True, arm, geo, ub, uc,
-                                               scratch)  # fmt: skip
+                                               scratch, enough[group[k]])  # fmt: skip
             status[k] = st
             g = group[k]
             for s in range(n_pieces):
@@ -390,7 +414,8 @@ class Kernel:
         c = self._rad(np.atleast_2d(centre_deg))[0]
         h = self._rad(np.atleast_2d(half_deg))[0]
         scratch = _scratch(self.geo[4], len(self.pieces.link), len(c))
-        _cell_requirements(c, h, bounded, self.arm, self.geo, self.ub, self.uc, scratch)
+        never = np.full(self.geo[4], -np.inf)
+        _cell_requirements(c, h, bounded, self.arm, self.geo, self.ub, self.uc, scratch, never)
         return scratch[0].copy()
 
     def capsules(self, centre_deg, half_deg) -> np.ndarray:
