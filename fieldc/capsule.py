@@ -21,35 +21,43 @@ NONE = -1.0  # requirement of a beam that sees nothing
 
 
 @nb.njit(cache=True, inline="always")
+def disk_far(px, py, ux, uy, cx, cy, r) -> float:
+    """Far intersection distance of the ray P + t u (t >= 0) with the disk (c, r);
+    NONE if it misses."""
+    wx, wy = cx - px, cy - py
+    b = ux * wx + uy * wy
+    disc = b * b - (wx * wx + wy * wy - r * r)
+    if disc >= 0.0:
+        t = b + math.sqrt(disc)
+        if t >= 0.0:
+            return t
+    return NONE
+
+
+@nb.njit(cache=True, inline="always")
+def segment_hit(px, py, ux, uy, q0x, q0y, ex, ey) -> float:
+    """Distance along the ray P + t u (t >= 0) to the segment q0 + s e (0 <= s <= 1);
+    NONE if it misses (or runs parallel)."""
+    den = ux * ey - uy * ex
+    if den != 0.0:
+        dx, dy = q0x - px, q0y - py
+        t = (dx * ey - dy * ex) / den
+        s = (dx * uy - dy * ux) / den
+        if 0.0 <= s <= 1.0 and t >= 0.0:
+            return t
+    return NONE
+
+
+@nb.njit(cache=True, inline="always")
 def ray_far(px, py, ux, uy, ax, ay, ra, bx, by, rb, tang, tx) -> float:
     """Far intersection distance along the ray P + t u (t >= 0) with the tapered capsule;
     NONE if it misses. tx: (8,) tangent segment ends (q0x q0y q1x q1y for two segments)."""
-    best = NONE
-    wx, wy = ax - px, ay - py
-    b = ux * wx + uy * wy
-    disc = b * b - (wx * wx + wy * wy - ra * ra)
-    if disc >= 0.0:
-        t = b + math.sqrt(disc)
-        if t >= 0.0 and t > best:
-            best = t
-    wx, wy = bx - px, by - py
-    b = ux * wx + uy * wy
-    disc = b * b - (wx * wx + wy * wy - rb * rb)
-    if disc >= 0.0:
-        t = b + math.sqrt(disc)
-        if t >= 0.0 and t > best:
-            best = t
+    best = max(disk_far(px, py, ux, uy, ax, ay, ra), disk_far(px, py, ux, uy, bx, by, rb))
     if tang:
         for k in range(2):
-            q0x, q0y, q1x, q1y = tx[4 * k], tx[4 * k + 1], tx[4 * k + 2], tx[4 * k + 3]
-            ex, ey = q1x - q0x, q1y - q0y
-            den = ux * ey - uy * ex
-            if den != 0.0:
-                dx, dy = q0x - px, q0y - py
-                t = (dx * ey - dy * ex) / den
-                s = (dx * uy - dy * ux) / den
-                if 0.0 <= s <= 1.0 and t >= 0.0 and t > best:
-                    best = t
+            q0x, q0y = tx[4 * k], tx[4 * k + 1]
+            t = segment_hit(px, py, ux, uy, q0x, q0y, tx[4 * k + 2] - q0x, tx[4 * k + 3] - q0y)
+            best = max(best, t)
     return best
 
 

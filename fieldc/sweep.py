@@ -23,9 +23,8 @@ import math
 import numba as nb
 import numpy as np
 
+from fieldc.capsule import NONE, disk_far, segment_hit
 from fieldc.footprint import beam_of_point, beam_range, device_span, in_view, wrap
-
-NONE = -1.0
 
 MAX_HULL = 64  # vertices of the hull of two zonotopes with up to 15 generators each
 
@@ -90,15 +89,9 @@ def zonotope_hull(ax, ay, bx, by, na, nb_, m, jx, jy, h, lengths, sc, hx, hy):
 def hull_ray_far(px, py, ux, uy, hx, hy, nh, r) -> float:
     """Far intersection distance of the ray P + t u (t >= 0) with the hull dilated by r
     (disks at the vertices, edges offset outwards); -1 if it misses."""
-    best = -1.0
+    best = NONE
     for k in range(nh):
-        wx, wy = hx[k] - px, hy[k] - py
-        b = ux * wx + uy * wy
-        disc = b * b - (wx * wx + wy * wy - r * r)
-        if disc >= 0.0:
-            t = b + math.sqrt(disc)
-            if t >= 0.0 and t > best:
-                best = t
+        best = max(best, disk_far(px, py, ux, uy, hx[k], hy[k], r))
         if nh < 2:
             continue
         k1 = k + 1 if k + 1 < nh else 0
@@ -107,14 +100,7 @@ def hull_ray_far(px, py, ux, uy, hx, hy, nh, r) -> float:
         if ln == 0.0:
             continue
         nx, ny = ey / ln * r, -ex / ln * r  # outward for a counter-clockwise hull
-        q0x, q0y = hx[k] + nx, hy[k] + ny
-        den = ux * ey - uy * ex
-        if den != 0.0:
-            dx, dy = q0x - px, q0y - py
-            t = (dx * ey - dy * ex) / den
-            s = (dx * uy - dy * ux) / den
-            if 0.0 <= s <= 1.0 and t >= 0.0 and t > best:
-                best = t
+        best = max(best, segment_hit(px, py, ux, uy, hx[k] + nx, hy[k] + ny, ex, ey))
     return best
 
 
