@@ -48,7 +48,10 @@ TINY_FIELDS = [
 
 
 REPO = Path(__file__).resolve().parents[2]
-VECTORS = Path("/work/shared/vectors")  # recorded telegrams (read-only)
+# recorded telegrams: the shared folder beside the repository (read-only) when there is
+# one, else the copy kept with the tests (test_vector_copy_matches_shared checks it)
+SHARED_VECTORS = REPO.parent / "shared" / "vectors"
+VECTORS = SHARED_VECTORS if SHARED_VECTORS.is_dir() else REPO / "tests" / "sick" / "vectors"
 
 
 def load_vectors(name: str) -> list[tuple[str, str, bytes]]:

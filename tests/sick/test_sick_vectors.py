@@ -132,3 +132,15 @@ def test_sfa_frame_and_names():
     assert sfa_text(0x0A).startswith("sFA 0x0A variable write access denied")
     assert sfa_text(0x08) == "sFA 0x08 buffer underflow (truncated write)"
     assert parse_payload(b"sFA 11", "a").error_code == 0x11
+
+
+def test_vector_copy_matches_shared():
+    from sickhelpers import REPO, SHARED_VECTORS
+
+    copy = REPO / "tests" / "sick" / "vectors"
+    if not SHARED_VECTORS.is_dir():
+        import pytest
+
+        pytest.skip("no shared/ folder beside the repository: the copy is used")
+    for f in sorted(SHARED_VECTORS.glob("*.txt")):
+        assert (copy / f.name).read_bytes() == f.read_bytes(), f.name
