@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fieldc.cells import cells_per_joint
+from fieldc.cells import cells_per_joint, joint_edges_deg
 from fieldc.errors import MAX_PROBLEMS, InputError, Problem
 from fieldc.machine import Arm
 
@@ -152,14 +152,14 @@ def _row(path, number, fields, order, arm, problems) -> list[float] | None:
 
 def cell_of_poses(arm: Arm, poses_deg: np.ndarray) -> np.ndarray:
     """Lookup cell (C order, first joint slowest) of each pose inside the joint box:
-    (n_poses,) int64. Angle a falls in cell floor((a - min) / step), the last cell also
-    takes a == max (DESIGN section 7)."""
+    (n_poses,) int64. A cell holds the angles from its lower edge up to its upper edge,
+    the last cell also its upper edge, max (DESIGN section 7)."""
     counts, idx = [], []
     for j, joint in enumerate(arm.joints):
-        n = cells_per_joint(joint.min_deg, joint.max_deg, joint.step_deg)
-        k = np.floor((poses_deg[:, j] - joint.min_deg) / joint.step_deg).astype(np.int64)
-        idx.append(np.clip(k, 0, n - 1))
-        counts.append(n)
+        edges = joint_edges_deg(joint.min_deg, joint.max_deg, joint.step_deg)
+        k = np.searchsorted(edges, poses_deg[:, j], side="right") - 1
+        idx.append(np.clip(k, 0, len(edges) - 2))
+        counts.append(len(edges) - 1)
     return np.ravel_multi_index(tuple(idx), tuple(counts)).astype(np.int64)
 
 

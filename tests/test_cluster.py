@@ -1,0 +1,318 @@
+"""Clustering: the refine local search against brute force (J never increases, ends in a
+local optimum of single moves), cell requirements against explicit corner poses, the
+grouping's invariants (count, non-empty, deterministic for any thread count), workload
+weighting, and real builds: refine's fields are smaller than k-means' and verify."""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import json
+import math
+from pathlib import Path
+
+import numba as nb
+import numpy as np
+import pytest
+from click.testing import CliRunner
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from fieldc import cluster
+from fieldc.cells import make_grid
+from fieldc.cli import main
+from fieldc.cluster import (
+    block_levels,
+    cell_profiles_mm,
+    grid_counts,
+    group_cells,
+    kmeans_groups,
+    local_search,
+    objective,
+    refine_groups,
+)
+from fieldc.envelope import Kernel
+from fieldc.geometry import make_beams, make_pieces
+from fieldc.machine import check_machine_text
+from fieldc.workload import cell_of_poses
+
+ROOT = Path(__file__).resolve().parents[1]
+
+SMALL = """\
+name: cl_small
+arm:
+  joints:
+    - name: boom
+      range: [-10, 60]
+      step: 5.0
+      link: {length: 2.0, width: 0.3}
+    - name: arm
+      range: [-130, -30]
+      step: 10.0
+      link: {length: 1.4, width: 0.25}
+scanner:
+  model: LMS111
+  position: [-0.6, 0.9]
+  rotation: -90
+  resolution: 0.5
+fields:
+  count: 4
+  margin: 0.2
+clustering:
+  method: refine
+"""
+
+
+@dataclasses.dataclass(frozen=True)
+class Setup:
+    machine: object
+    centres_deg: np.ndarray
+    kernel: Kernel
+
+
+def setup_of(text: str, path: str = "cl_small.yaml") -> Setup:
+    m = check_machine_text(text, path)
+    kernel = Kernel(
+        make_pieces(m),
+        make_beams(m),
+        np.array([j.link.length_m for j in m.arm.joints]),
+        m.arm.base_m,
+    )
+    return Setup(m, make_grid(m.arm).centres_deg, kernel)
+
+
+@pytest.fixture(scope="module")
+def small() -> Setup:
+    return setup_of(SMALL)
+
+
+def brute_objective(profiles_mm, weights, group) -> float:
+    """J from its definition, one group at a time in plain Python/numpy."""
+    total = 0.0
+    for g in set(group.tolist()):
+        members = group == g
+        field = profiles_mm[members].astype(np.float64).max(axis=0)
+        total += weights[members].sum() * float((field**2).sum())
+    return total
+
+
+@st.composite
+def instances(draw, max_items=30):
+    n = draw(st.integers(2, max_items))
+    k = draw(st.integers(1, min(5, n)))
+    beams = draw(st.integers(1, 10))
+    levels = draw(st.lists(st.integers(0, 6000), min_size=1, max_size=6))  # ties on purpose
+    seed = draw(st.integers(0, 2**32 - 1))
+    rng = np.random.default_rng(seed)
+    prof = rng.choice(np.array(levels, dtype=np.uint16), size=(n, beams))
+    weights = rng.uniform(0.05, 10.0, n) if draw(st.booleans()) else np.ones(n)
+    start = np.concatenate([np.arange(k), rng.integers(0, k, n - k)]).astype(np.int64)
+    rng.shuffle(start)
+    return prof, weights, start, k
+
+
+# ---- the local search ----------------------------------------------------------------
+
+
+@settings(max_examples=80, deadline=None)
+@given(instances())
+def test_local_search_never_increases_the_objective(inst):
+    prof, weights, start, k = inst
+    group, hist = local_search(prof, weights, start, k)
+    assert np.all(np.diff(hist) <= 1e-12 * hist[0])
+    assert math.isclose(hist[0], brute_objective(prof, weights, start), rel_tol=1e-9, abs_tol=1e-9)
+    assert math.isclose(hist[-1], brute_objective(prof, weights, group), rel_tol=1e-9, abs_tol=1e-9)
+    assert sorted(set(group.tolist())) == list(range(k))  # every group still non-empty
+
+
+@settings(max_examples=40, deadline=None)
+@given(instances(max_items=14))
+def test_local_search_ends_where_no_single_move_helps(inst):
+    prof, weights, start, k = inst
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(cluster, "STOP_GAIN", 0.0)
+        group, hist = local_search(prof, weights, start, k)
+    best = brute_objective(prof, weights, group)
+    sizes = np.bincount(group, minlength=k)
+    for c, b in itertools.product(range(len(group)), range(k)):
+        if b == group[c] or sizes[group[c]] == 1:
+            continue
+        moved = group.copy()
+        moved[c] = b
+        assert brute_objective(prof, weights, moved) >= best * (1 - 1e-9), (c, b)
+
+
+def test_shaves_find_what_single_moves_cannot():
+    # group 0 holds two far items (beam 0) that only pay to move together: moving one
+    # leaves the other holding group 0's field; group 1 already covers both.
+    prof = np.array([[900, 10], [900, 10], [100, 10], [100, 10], [950, 950]], dtype=np.uint16)
+    weights = np.array([1.0, 1.0, 40.0, 40.0, 1.0])
+    start = np.array([0, 0, 0, 0, 1])
+    single, _ = local_search(prof, weights, start, 2, shave_rounds=0)
+    shaved, hist = local_search(prof, weights, start, 2)
+    assert single.tolist() == [0, 0, 0, 0, 1]
+    assert shaved.tolist() == [1, 1, 0, 0, 1]
+    assert hist[-1] < brute_objective(prof, weights, single)
+
+
+# ---- the cells' requirements and blocks -------------------------------------------------
+
+
+def test_cell_profiles_are_the_maximum_over_each_cells_corners(small):
+    m, kernel = small.machine, small.kernel
+    grid = make_grid(m.arm)
+    counts = grid_counts(m.arm, grid.centres_deg)
+    assert counts == grid.counts
+    got = cell_profiles_mm(m, kernel, grid.centres_deg, counts)
+    error = m.fields.measurement_error_m
+    signs = np.array(list(itertools.product((-1.0, 1.0), repeat=len(counts))))
+    for cell in (0, 17, 58, grid.n_cells - 1):
+        corners = grid.centres_deg[cell] + signs * grid.halves_deg[cell]
+        req = kernel.exact_cells(corners).astype(np.float64)
+        mm = np.where(req > -1, np.ceil((req + error) * 1000.0), 0).max(axis=0)
+        np.testing.assert_array_equal(got[cell], mm)
+    # off the grid: the centres alone
+    off = cell_profiles_mm(m, kernel, grid.centres_deg[:5], None)
+    req = kernel.exact_cells(grid.centres_deg[:5]).astype(np.float64)
+    np.testing.assert_array_equal(off, np.where(req > -1, np.ceil((req + error) * 1000.0), 0))
+    assert grid_counts(m.arm, grid.centres_deg[:5]) is None
+
+
+@pytest.mark.parametrize("counts", [(45, 28, 14), (45, 30, 30, 19), (3,), (7, 1), (2, 2)])
+def test_block_levels_nest_and_end_with_every_cell_alone(counts):
+    levels = block_levels(counts)
+    n = math.prod(counts)
+    assert np.array_equal(levels[-1], np.arange(n))
+    assert int(levels[0].max()) + 1 <= max(cluster.COARSE_BLOCKS, 1) or len(levels) == 1
+    for coarse, fine in itertools.pairwise(levels):
+        assert coarse.max() < fine.max()
+        # every fine block lies inside one coarse block
+        pairs = np.unique(np.stack([fine, coarse], axis=1), axis=0)
+        assert len(pairs) == fine.max() + 1
+
+
+# ---- groups: count, non-empty, deterministic ---------------------------------------------
+
+
+def test_refine_respects_the_count_and_fills_every_group(small):
+    for count in (1, 2, 4, 7):
+        g = refine_groups(small.machine, small.centres_deg, count, small.kernel)
+        assert g.shape == (len(small.centres_deg),)
+        assert sorted(set(g.tolist())) == list(range(count))
+    tiny = SMALL.replace("step: 5.0", "step: 40.0").replace("step: 10.0", "step: 60.0")
+    s = setup_of(tiny)
+    assert len(s.centres_deg) == 4
+    g = refine_groups(s.machine, s.centres_deg, 10, s.kernel)
+    assert sorted(set(g.tolist())) == [0, 1, 2, 3]
+
+
+def test_refine_is_deterministic_for_any_thread_count(small):
+    before = nb.get_num_threads()
+    try:
+        runs = []
+        for threads in (1, before, 1):
+            nb.set_num_threads(threads)
+            runs.append(refine_groups(small.machine, small.centres_deg, 4, small.kernel))
+    finally:
+        nb.set_num_threads(before)
+    assert np.array_equal(runs[0], runs[1]) and np.array_equal(runs[1], runs[2])
+
+
+def test_group_cells_dispatches_on_the_method(small):
+    m = small.machine
+    kmeans = dataclasses.replace(m, clustering=dataclasses.replace(m.clustering, method="kmeans"))
+    calls = []
+    got = group_cells(
+        kmeans, small.centres_deg, 4, small.kernel, lambda n=1, note="": calls.append(n)
+    )
+    assert np.array_equal(got, kmeans_groups(m.arm, small.centres_deg, 4, m.clustering.seed))
+    assert sum(calls) == 1
+    refined = group_cells(m, small.centres_deg, 4, small.kernel)
+    assert np.array_equal(refined, refine_groups(m, small.centres_deg, 4, small.kernel))
+
+
+def test_refine_beats_kmeans_on_its_own_objective(small):
+    m = small.machine
+    prof = cell_profiles_mm(
+        m, small.kernel, small.centres_deg, grid_counts(m.arm, small.centres_deg)
+    )
+    w = np.ones(len(prof))
+    km = kmeans_groups(m.arm, small.centres_deg, 4, 0)
+    rf = refine_groups(m, small.centres_deg, 4, small.kernel)
+    assert objective(prof, w, rf, 4) < objective(prof, w, km, 4)
+    assert math.isclose(objective(prof, w, rf, 4), brute_objective(prof, w, rf), rel_tol=1e-12)
+
+
+# ---- workload weighting ------------------------------------------------------------------
+
+
+def test_workload_weighting_tightens_the_fields_at_the_recorded_poses(small, tmp_path):
+    rng = np.random.default_rng(1)
+    # typical work: boom low, arm stretched
+    poses = np.stack([rng.uniform(-10, 12, 400), rng.uniform(-60, -30, 400)], axis=1)
+    csv = tmp_path / "work.csv"
+    csv.write_text("boom,arm\n" + "\n".join(f"{a:.3f},{b:.3f}" for a, b in poses) + "\n")
+    m = small.machine
+    weighted = dataclasses.replace(
+        m, clustering=dataclasses.replace(m.clustering, workload=str(csv))
+    )
+    prof = cell_profiles_mm(
+        m, small.kernel, small.centres_deg, grid_counts(m.arm, small.centres_deg)
+    )
+    res = math.radians(float(m.scanner.resolution_deg))
+
+    def area_at(group, cells):
+        fields = np.zeros((group.max() + 1, prof.shape[1]))
+        np.maximum.at(fields, group, prof / 1000.0)
+        return float((0.5 * res * (fields**2).sum(axis=1))[group[cells]].mean())
+
+    cells = cell_of_poses(m.arm, poses)
+    plain = group_cells(m, small.centres_deg, 4, small.kernel)
+    tuned = group_cells(weighted, small.centres_deg, 4, small.kernel)
+    assert area_at(tuned, cells) < 0.95 * area_at(plain, cells)
+    # still every cell covered by some group and every group used
+    assert sorted(set(tuned.tolist())) == [0, 1, 2, 3]
+
+
+# ---- real builds -------------------------------------------------------------------------
+
+
+def mean_field_area_m2(out: Path) -> float:
+    """DESIGN section 8's measure, uniform over the lookup cells, from the output files."""
+    fields = json.loads((out / "fields.json").read_text())
+    lookup = json.loads((out / "lookup.json").read_text())
+    res = math.radians(fields["scanner"]["resolution_deg"])
+    mm = np.array([f["distances_mm"] for f in fields["fields"]], dtype=np.float64)
+    area = 0.5 * res * ((mm / 1000.0) ** 2).sum(axis=1)
+    return float(area[np.array(lookup["field_of_cell"])].mean())
+
+
+def build_with(tmp_path: Path, machine_file: Path, method: str) -> Path:
+    text = machine_file.read_text()
+    assert "clustering:" not in text
+    copy = tmp_path / f"{method}.yaml"
+    copy.write_text(text + f"\nclustering:\n  method: {method}\n")
+    out = tmp_path / f"out-{method}"
+    result = CliRunner().invoke(main, ["build", str(copy), "-o", str(out), "-q"])
+    assert result.exit_code == 0, result.output
+    return out
+
+
+@pytest.mark.slow
+def test_refine_builds_smaller_fields_than_kmeans_on_paper_3link(tmp_path):
+    machine = ROOT / "machines" / "paper-3link.yaml"
+    kmeans = mean_field_area_m2(build_with(tmp_path, machine, "kmeans"))
+    out = build_with(tmp_path, machine, "refine")
+    refine = mean_field_area_m2(out)
+    # measured: 11.45 -> 10.94 m^2 (4.5 % smaller); the issue's 25 % is not reached
+    assert refine < 0.97 * kmeans, (kmeans, refine)
+    # the proved fields hold every cell's corner requirements (same rounding)
+    m = check_machine_text(machine.read_text(), str(machine))
+    s = setup_of(machine.read_text(), str(machine))
+    prof = cell_profiles_mm(m, s.kernel, s.centres_deg, grid_counts(m.arm, s.centres_deg))
+    fields = json.loads((out / "fields.json").read_text())
+    group = np.array(json.loads((out / "lookup.json").read_text())["field_of_cell"])
+    mm = np.array([f["distances_mm"] for f in fields["fields"]])
+    assert (mm[group] >= prof).all()
+    verify = CliRunner().invoke(main, ["verify", str(out), "-q"])
+    assert verify.exit_code == 0, verify.output
