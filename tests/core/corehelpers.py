@@ -71,11 +71,15 @@ def segment(a, b, k: int) -> np.ndarray:
     return (1 - t) * np.asarray(a, float)[None] + t * np.asarray(b, float)[None]
 
 
-def capsule_outline(a, ra: float, b, rb: float, k: int = 20000) -> np.ndarray:
+def capsule_outline(a, ra: float, b, rb: float, spacing: float = 2e-4) -> np.ndarray:
     """Points on both full circles and on the outer tangent segments (all in the capsule;
-    they include its whole boundary)."""
+    they include its whole boundary), at most `spacing` metres apart."""
     a, b = np.asarray(a, float), np.asarray(b, float)
-    pts = [circle(a, ra, k), circle(b, rb, k)]
+
+    def k(length: float) -> int:
+        return max(64, int(length / spacing) + 2)
+
+    pts = [circle(a, ra, k(2 * np.pi * ra)), circle(b, rb, k(2 * np.pi * rb))]
     d = np.hypot(*(b - a))
     if d > abs(ra - rb):
         e = (b - a) / d
@@ -83,7 +87,8 @@ def capsule_outline(a, ra: float, b, rb: float, k: int = 20000) -> np.ndarray:
         sg = math.sqrt(max(0.0, 1 - cg * cg))
         for sgn in (1.0, -1.0):
             n = cg * e + sgn * sg * np.array([-e[1], e[0]])
-            pts.append(segment(a + ra * n, b + rb * n, k))
+            q0, q1 = a + ra * n, b + rb * n
+            pts.append(segment(q0, q1, k(float(np.hypot(*(q1 - q0))))))
     return np.concatenate(pts)
 
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import shapely
 from corehelpers import binned_max, capsule_gap, circle, in_view, link_frames, make_beams, segment
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from fieldc import sweep
@@ -109,6 +109,7 @@ coord = st.floats(-5.0, 5.0, allow_nan=False)
     st.floats(-180.0, 180.0),
     st.booleans(),
 )
+@example([(0.0, 0.0)], 0.75, (0.0, -1.0), 0.0, False)  # once failed: circle sampled too coarsely
 def test_hull_kernel_never_below_and_at_most_1mm_above_brute_force(pts, r, pos, rot, mirrored):
     beams = make_beams(pos, rot, mirrored)
     got, inside, view = sweep.requirements(np.array(pts), r, beams)
@@ -119,7 +120,8 @@ def test_hull_kernel_never_below_and_at_most_1mm_above_brute_force(pts, r, pos, 
         return
     assert dist_p >= r - 1e-9
     verts = np.asarray(shapely.get_coordinates(hull))
-    outline = [circle(v, r, 4000) for v in verts]
+    # samples 0.2 mm apart at most, so that the brute force is within 1 mm of the truth
+    outline = [circle(v, r, max(64, int(2 * np.pi * r / 2e-4))) for v in verts]
     if len(verts) > 1:
         ring = np.vstack([verts, verts[:1]])
         for a, b in zip(ring[:-1], ring[1:], strict=True):
@@ -128,7 +130,7 @@ def test_hull_kernel_never_below_and_at_most_1mm_above_brute_force(pts, r, pos, 
             if ln > 0:
                 for sgn in (1, -1):
                     nrm = sgn * np.array([e[1], -e[0]]) / ln
-                    outline.append(segment(a + r * nrm, b + r * nrm, int(4000 * ln) + 2))
+                    outline.append(segment(a + r * nrm, b + r * nrm, int(ln / 2e-4) + 2))
     outline = np.concatenate(outline)
     # keep only points of the dilated hull (the offset segments on the inner side are in
     # it too, as are the vertex circles)

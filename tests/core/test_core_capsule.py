@@ -49,7 +49,7 @@ def test_wedge_never_below_and_at_most_1mm_above_brute_force(a, ra, b, rb, setup
         assert gap_p <= 1e-9
         return
     assert gap_p > -1e-9
-    pts = capsule_outline(a, ra, b, rb, k=20000)
+    pts = capsule_outline(a, ra, b, rb)  # 0.2 mm apart
     brute = binned_max(pts, beams)
     # the view: every outline point within the first and last wedge iff in view
     assert view == bool(in_view(pts, beams).all()) or abs(gap_p) < 1e-6
