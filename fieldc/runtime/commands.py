@@ -139,14 +139,8 @@ def monitor(
     from fieldc.sick.transport import PortSettings, Transport
 
     rt = load(outdir, require_proved=not allow_unproved)
-    settings = PortSettings(
-        url=url,
-        baudrate=baudrate,
-        bytesize=int(bytesize),
-        parity=parity,
-        stopbits=float(stopbits) if stopbits == "1.5" else int(stopbits),
-        timeout_s=timeout_s,
-        dialect=dialect,
+    settings = PortSettings.from_options(
+        url, baudrate, bytesize, parity, stopbits, timeout_s, dialect
     )
     with Transport(settings) as transport:
         bad = run_monitor(rt, sys.stdin, ScannerLink(transport), _emit_json)

@@ -98,15 +98,7 @@ def upload(
     password = os.environ.get("FIELDC_PASSWORD")
     if password is None:
         password = click.prompt(f"Password for level {level}", hide_input=True, err=True)
-    settings = PortSettings(
-        url=url,
-        baudrate=baud,
-        bytesize=int(bytesize),
-        parity=parity,
-        stopbits=float(stopbits) if stopbits == "1.5" else int(stopbits),
-        timeout_s=timeout_s,
-        dialect=dialect,
-    )
+    settings = PortSettings.from_options(url, baud, bytesize, parity, stopbits, timeout_s, dialect)
     with Transport(settings) as transport:
         report = upload_build(folder, transport, password, level=level, verify=False, log=_say)
     click.echo(report.text(), err=True)

@@ -45,6 +45,20 @@ class PortSettings:
     timeout_s: float = DEFAULT_TIMEOUT_S
     dialect: str = "b"  # b: CoLa-B, a: CoLa-A
 
+    @classmethod
+    def from_options(cls, url, baudrate, bytesize, parity, stopbits, timeout_s, dialect):
+        """From the command line's serial options (bytesize and stopbits as the text
+        click's choices give)."""
+        return cls(
+            url=url,
+            baudrate=baudrate,
+            bytesize=int(bytesize),
+            parity=parity,
+            stopbits=float(stopbits) if stopbits == "1.5" else int(stopbits),
+            timeout_s=timeout_s,
+            dialect=dialect,
+        )
+
 
 class Transport:
     """One connection to a scanner. Opens lazily; `reopen()` starts a fresh connection."""
