@@ -23,7 +23,6 @@ are stable.
 
 from __future__ import annotations
 
-import itertools
 import math
 
 import numba as nb
@@ -43,7 +42,7 @@ MM_LIMIT = 65535  # profiles are uint16 millimetres
 SHAVE_DEPTH = 128  # items per group and beam a shave may move
 SHAVE_ROUNDS = 40  # shave rounds per level at most
 SHAVE_MAX_ITEMS = 65536  # levels with more items only move single items
-FINE_SWEEPS = 6  # sweeps at most over levels with more items (each costs n * beams)
+FINE_SWEEPS = 2  # sweeps at most over levels with more items (each costs n * beams)
 SHAVE_STOP_GAIN = 5e-4  # shaving ends when a round gains less than this fraction of J
 
 
@@ -111,7 +110,7 @@ def refine_groups(
     n = len(centres_deg)
     w = np.ones(n) if weights is None else np.asarray(weights, dtype=np.float64)
     counts = grid_counts(machine.arm, centres_deg)
-    profiles_mm = cell_profiles_mm(machine, kernel, centres_deg, counts)
+    profiles_mm = _beams_in_use(cell_profiles_mm(machine, kernel, centres_deg, counts))
     advance(0, "requirements")
     levels = block_levels(counts) if counts is not None else [np.arange(n)]
     k = max(1, min(count, n))
@@ -148,10 +147,20 @@ def _edges(arm: Arm) -> list[np.ndarray]:
 
 
 def _to_mm(requirements_m: np.ndarray, error_m: float) -> np.ndarray:
-    """(n, n_beams) metres, NONE = -1 -> uint16 mm of requirement + error, 0 = nothing."""
-    mm = np.ceil((requirements_m.astype(np.float64) + error_m) * 1000.0)
-    mm = np.where(requirements_m > -1.0, np.minimum(mm, MM_LIMIT), 0)
-    return mm.astype(np.uint16)
+    """(n, n_beams) metres, NONE = -1 -> uint16 mm of requirement + error rounded up,
+    0 = nothing."""
+    return _to_mm_nb(requirements_m, float(error_m), MM_LIMIT)
+
+
+@nb.njit(cache=True, parallel=True)
+def _to_mm_nb(req, error_m, limit):
+    out = np.zeros(req.shape, dtype=np.uint16)
+    for c in nb.prange(req.shape[0]):
+        for i in range(req.shape[1]):
+            r = np.float64(req[c, i])
+            if r > -1.0:
+                out[c, i] = min(math.ceil((r + error_m) * 1000.0), limit)
+    return out
 
 
 def cell_profiles_mm(machine, kernel, centres_deg: np.ndarray, counts) -> np.ndarray:
@@ -166,7 +175,8 @@ def cell_profiles_mm(machine, kernel, centres_deg: np.ndarray, counts) -> np.nda
         for s in range(0, len(centres_deg), chunk):
             out[s : s + chunk] = _to_mm(kernel.exact_cells(centres_deg[s : s + chunk]), error_m)
         return out
-    # vertex planes of the first joint, two at a time; the other joints' corners by shifts
+    # vertex planes of the first joint, two at a time; then the other joints' corners,
+    # one joint at a time (the maximum over a box's corners is separable)
     edges = _edges(machine.arm)
     rest = np.meshgrid(*edges[1:], indexing="ij") if len(edges) > 1 else []
     rest_v = np.stack([m.ravel() for m in rest], axis=1) if rest else np.zeros((1, 0))
@@ -180,13 +190,44 @@ def cell_profiles_mm(machine, kernel, centres_deg: np.ndarray, counts) -> np.nda
     prev = plane(edges[0][0])
     for i in range(counts[0]):
         nxt = plane(edges[0][i + 1])
-        both = np.maximum(prev, nxt)
-        slab = None
-        for corner in itertools.product((0, 1), repeat=len(vshape)):
-            part = both[tuple(slice(c, c + n) for c, n in zip(corner, counts[1:], strict=True))]
-            slab = part.copy() if slab is None else np.maximum(slab, part, out=slab)
+        slab = np.maximum(prev, nxt)
+        for axis in range(len(vshape)):
+            lo = [slice(None)] * slab.ndim
+            hi = [slice(None)] * slab.ndim
+            lo[axis] = slice(0, -1)
+            hi[axis] = slice(1, None)
+            slab = np.maximum(slab[tuple(lo)], slab[tuple(hi)])
         out[i * n_rest : (i + 1) * n_rest] = slab.reshape(n_rest, n_beams)
         prev = nxt
+    return out
+
+
+def _beams_in_use(profiles: np.ndarray) -> np.ndarray:
+    """The columns of profiles (n, n_beams) that are not 0 for every cell, as a new
+    contiguous array (n, n_used)."""
+    used = np.flatnonzero(_any_column(profiles))
+    if len(used) == profiles.shape[1]:
+        return profiles
+    return _take_columns(profiles, used)
+
+
+@nb.njit(cache=True)
+def _any_column(profiles):
+    out = np.zeros(profiles.shape[1], dtype=np.bool_)
+    for c in range(profiles.shape[0]):
+        row = profiles[c]
+        for i in range(row.shape[0]):
+            if row[i] > 0:
+                out[i] = True
+    return out
+
+
+@nb.njit(cache=True, parallel=True)
+def _take_columns(profiles, used):
+    out = np.empty((profiles.shape[0], len(used)), dtype=profiles.dtype)
+    for c in nb.prange(profiles.shape[0]):
+        for r in range(len(used)):
+            out[c, r] = profiles[c, used[r]]
     return out
 
 
@@ -204,8 +245,8 @@ def block_levels(counts: tuple[int, ...]) -> list[np.ndarray]:
         factors.append(np.where(nblk >= 4, 2 * f, f))
     levels = []
     for f in reversed(factors):
-        nblk = tuple(int(x) for x in -(-np.asarray(counts) // f))
-        levels.append(np.ravel_multi_index(tuple((idx // f).T), nblk).astype(np.int64))
+        shape = tuple(int(x) for x in -(-np.asarray(counts) // f))
+        levels.append(np.ravel_multi_index(tuple((idx // f).T), shape).astype(np.int64))
     return [_compact(b) for b in levels]
 
 
@@ -241,7 +282,7 @@ def _start_groups(com, w, block, n_blocks, k, seed) -> np.ndarray:
     k = min(k, n_blocks)
     if k == 1:
         return np.zeros(n_blocks, dtype=np.int64)
-    km = KMeans(n_clusters=k, n_init=4, random_state=seed, max_iter=300, tol=1e-6)
+    km = KMeans(n_clusters=k, n_init=1, random_state=seed, max_iter=300, tol=1e-6)
     labels = km.fit_predict(pts, sample_weight=bw).astype(np.int64)
     return _fill_empty(labels, k)
 
@@ -282,12 +323,12 @@ def local_search(
     group where J shrinks most, and shaves (a group's SHAVE_DEPTH largest items on one
     beam, as many as pay, moved out together), each shave checked exactly.
 
-    profiles_mm: (n, n_beams) uint16; weights: (n,) float64 > 0; group: (n,) int64 in
+    profiles_mm: (n, n_beams) uint16 (beams that are 0 for every item change nothing but
+    cost time: drop them); weights: (n,) float64 > 0; group: (n,) int64 in
     [0, k), every group non-empty; shave_rounds: None = SHAVE_ROUNDS when n <=
     SHAVE_MAX_ITEMS, else none. Returns the new groups (n,) int64 (every group still
     non-empty) and J after each step (sweep or shave), starting with J of `group`."""
-    used = np.flatnonzero(profiles_mm.max(axis=0) > 0)
-    prof = np.ascontiguousarray(profiles_mm[:, used])
+    prof = np.ascontiguousarray(profiles_mm)
     g = np.ascontiguousarray(group, dtype=np.int64).copy()
     w = np.ascontiguousarray(weights, dtype=np.float64)
     threads = nb.get_num_threads()

@@ -306,13 +306,21 @@ def test_refine_builds_smaller_fields_than_kmeans_on_paper_3link(tmp_path):
     refine = mean_field_area_m2(out)
     # measured: 11.45 -> 10.94 m^2 (4.5 % smaller); the 25 % is not reached
     assert refine < 0.97 * kmeans, (kmeans, refine)
-    # the proved fields hold every cell's corner requirements (same rounding)
-    m = check_machine_text(machine.read_text(), str(machine))
     s = setup_of(machine.read_text(), str(machine))
-    prof = cell_profiles_mm(m, s.kernel, s.centres_deg, grid_counts(m.arm, s.centres_deg))
+    m = s.machine
     fields = json.loads((out / "fields.json").read_text())
     group = np.array(json.loads((out / "lookup.json").read_text())["field_of_cell"])
     mm = np.array([f["distances_mm"] for f in fields["fields"]])
+    # the proved fields hold every cell's corner requirements (same rounding) ...
+    prof = cell_profiles_mm(m, s.kernel, s.centres_deg, grid_counts(m.arm, s.centres_deg))
     assert (mm[group] >= prof).all()
-    verify = CliRunner().invoke(main, ["verify", str(out), "-q"])
-    assert verify.exit_code == 0, verify.output
+    # ... and every random continuous pose, exactly evaluated, lies inside its field
+    grid = make_grid(m.arm)
+    rng = np.random.default_rng(0)
+    cells = rng.integers(0, grid.n_cells, 20000)
+    poses = grid.centres_deg[cells] + rng.uniform(-1, 1, (len(cells), 3)) * grid.halves_deg[cells]
+    req = s.kernel.exact_cells(poses).astype(np.float64)
+    need_mm = (req + m.fields.measurement_error_m) * 1000.0
+    seen = req > -1
+    assert (mm[group[cells]][seen] > 0).all()
+    assert (need_mm[seen] <= mm[group[cells]][seen]).all()
