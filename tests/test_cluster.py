@@ -204,6 +204,10 @@ def test_refine_respects_the_count_and_fills_every_group(small):
     assert len(s.centres_deg) == 4
     g = refine_groups(s.machine, s.centres_deg, 10, s.kernel)
     assert sorted(set(g.tolist())) == [0, 1, 2, 3]
+    # one joint
+    one = setup_of(SMALL.split("    - name: arm")[0] + SMALL[SMALL.index("scanner:") :])
+    g = refine_groups(one.machine, one.centres_deg, 4, one.kernel)
+    assert sorted(set(g.tolist())) == [0, 1, 2, 3]
 
 
 def test_refine_is_deterministic_for_any_thread_count(small):
