@@ -41,7 +41,8 @@ STOP_GAIN = 1e-5  # a level ends when a sweep gains less than this fraction of J
 MM_LIMIT = 65535  # profiles are uint16 millimetres
 SHAVE_DEPTH = 128  # items per group and beam a shave may move
 SHAVE_ROUNDS = 40  # shave rounds per level at most
-SHAVE_MAX_ITEMS = 65536  # levels with more items only move single items
+SHAVE_MAX_ITEMS = 65536  # levels with more items get FINE_SWEEPS and FINE_SHAVE_ROUNDS
+FINE_SHAVE_ROUNDS = 3
 FINE_SWEEPS = 2  # sweeps at most over levels with more items (each costs n * beams)
 SHAVE_STOP_GAIN = 5e-4  # shaving ends when a round gains less than this fraction of J
 
@@ -326,15 +327,16 @@ def local_search(
     profiles_mm: (n, n_beams) uint16 (beams that are 0 for every item change nothing but
     cost time: drop them); weights: (n,) float64 > 0; group: (n,) int64 in
     [0, k), every group non-empty; shave_rounds: None = SHAVE_ROUNDS when n <=
-    SHAVE_MAX_ITEMS, else none. Returns the new groups (n,) int64 (every group still
+    SHAVE_MAX_ITEMS, else FINE_SHAVE_ROUNDS. Returns the new groups (n,) int64 (every group still
     non-empty) and J after each step (sweep or shave), starting with J of `group`."""
     prof = np.ascontiguousarray(profiles_mm)
     g = np.ascontiguousarray(group, dtype=np.int64).copy()
     w = np.ascontiguousarray(weights, dtype=np.float64)
     threads = nb.get_num_threads()
+    big = len(g) > SHAVE_MAX_ITEMS
     if shave_rounds is None:
-        shave_rounds = SHAVE_ROUNDS if len(g) <= SHAVE_MAX_ITEMS else 0
-    sweeps = MAX_SWEEPS if len(g) <= SHAVE_MAX_ITEMS else FINE_SWEEPS
+        shave_rounds = FINE_SHAVE_ROUNDS if big else SHAVE_ROUNDS
+    sweeps = FINE_SWEEPS if big else MAX_SWEEPS
     hist = list(_search(prof, w, g, k, sweeps, STOP_GAIN, threads))
     for _ in range(shave_rounds):
         before = hist[-1]
@@ -342,7 +344,7 @@ def local_search(
         if total >= before:
             break
         hist.append(total)
-        hist.extend(_search(prof, w, g, k, MAX_SWEEPS, STOP_GAIN, threads)[1:])
+        hist.extend(_search(prof, w, g, k, 1 if big else MAX_SWEEPS, STOP_GAIN, threads)[1:])
         if before - hist[-1] < SHAVE_STOP_GAIN * before:
             break
     return g, np.array(hist)
@@ -354,7 +356,7 @@ def _shave_round(prof, w, g, k, threads, total: float) -> float:
     if len(g) < 2 or prof.shape[1] == 0:
         return total
     vals, items, lens = _top_lists(prof, g, k, SHAVE_DEPTH, threads)
-    m1 = np.maximum(vals[:, :, 0], 0)
+    m1 = np.ascontiguousarray(np.maximum(vals[:, :, 0], 0))
     wsum = np.bincount(g, weights=w, minlength=k)
     area = (m1.astype(np.float64) ** 2).sum(axis=1)
     count = np.bincount(g, minlength=k).astype(np.int64)
@@ -364,12 +366,13 @@ def _shave_round(prof, w, g, k, threads, total: float) -> float:
         i = int(np.argmin(gain[a]))
         if gain[a, i] >= -bar:
             break
-        backup = g.copy()
-        new_total = _force_moves(prof, w, g, k, items[a, i, : size[a, i]], threads)
+        movers = np.ascontiguousarray(items[a, i, : size[a, i]])
+        backup = g[movers].copy(), m1.copy(), wsum.copy()
+        new_total = _force_moves(prof, w, g, k, movers, m1, wsum)
         if new_total < total - bar:
             total = new_total
         else:
-            g[:] = backup
+            g[movers], m1[:], wsum[:] = backup
     return total
 
 
@@ -675,21 +678,15 @@ def _contains(arr, n, x):
 
 
 @nb.njit(cache=True)
-def _force_moves(prof, w, g, k, movers, chunks):
-    """Move each listed item out of its group to the group where it costs least (fields
-    growing as they arrive); returns the exact J afterwards."""
+def _force_moves(prof, w, g, k, movers, m1, wsum):
+    """Move the listed items (all of one group a) each to the other group where it costs
+    least, fields growing as they arrive. m1 (k, n_beams): the exact fields, wsum (k,):
+    group weights, both updated (a's field rescanned). Returns the exact J afterwards."""
     n, nb_ = prof.shape
-    m1 = np.zeros((k, nb_), dtype=np.int64)
-    n1 = np.zeros((k, nb_), dtype=np.int64)
-    m2 = np.zeros((k, nb_), dtype=np.int64)
-    wsum = np.zeros(k)
-    for c in range(n):
-        wsum[g[c]] += w[c]
-    _stats(prof, g, k, m1, n1, m2, chunks)
     area = np.zeros(k)
     _areas(m1, wsum, area)
+    a = g[movers[0]]
     for c in movers:
-        a = g[c]
         p = prof[c]
         bb = -1
         cost_b = np.inf
@@ -697,9 +694,10 @@ def _force_moves(prof, w, g, k, movers, chunks):
             if b == a:
                 continue
             inc = 0.0
+            rb = m1[b]
             for j in range(nb_):
                 v = float(p[j])
-                f = float(m1[b, j])
+                f = float(rb[j])
                 if v > f:
                     inc += v * v - f * f
             cost = (wsum[b] + w[c]) * (area[b] + inc) - wsum[b] * area[b]
@@ -707,9 +705,19 @@ def _force_moves(prof, w, g, k, movers, chunks):
                 cost_b = cost
                 bb = b
         g[c] = bb
-        _insert_row(p, 0, nb_, m1[bb], n1[bb], m2[bb])
+        rb = m1[bb]
+        for j in range(nb_):
+            if np.int64(p[j]) > rb[j]:
+                area[bb] += float(p[j]) ** 2 - float(rb[j]) ** 2
+                rb[j] = np.int64(p[j])
         wsum[a] -= w[c]
         wsum[bb] += w[c]
-        _areas(m1, wsum, area)
-    _stats(prof, g, k, m1, n1, m2, chunks)
+    ra = m1[a]
+    ra[:] = 0
+    for c in range(n):
+        if g[c] == a:
+            p = prof[c]
+            for j in range(nb_):
+                if np.int64(p[j]) > ra[j]:
+                    ra[j] = np.int64(p[j])
     return _areas(m1, wsum, area)
