@@ -10,15 +10,22 @@ per-beam maximum of its cells' requirements, so the objective is
 
 with w = 1 (uniform over the joint box) or the workload histogram (fieldc.workload). A
 cell's requirement is taken at its box's corners (exact, measurement error added, whole
-mm rounded up): that predicts the proved field of the build within its tolerance, where
-the centre alone under-estimates it. Starting from k-means on a coarse grid of blocks,
-a local search moves cells to the group where the total shrinks most (per-group
-per-beam maxima and second maxima make a removal's effect exact and cheap), first on
-blocks of cells, then on every cell. J never increases; the result depends on the seed
-only (moves are proposed in parallel but applied one by one in cell order).
+mm rounded up, uint16): that predicts the proved field of the build within its
+tolerance, where the centre alone under-estimates it.
 
-Groups are numbered by their centroid of centres of mass (x, then y) so that field numbers
-are stable.
+The search starts from k-means on blocks of neighbouring cells (at most COARSE_BLOCKS)
+and alternates two moves, first on the blocks, then on every cell:
+- single moves: an item goes to the group where J shrinks most; per group and beam the
+  maximum, its multiplicity and the next value below it make a removal's effect exact
+  and cheap. Moves are proposed in parallel and applied one by one in item order.
+- shaves: a field often rests on a few items on one beam, and moving any one of them
+  alone gains nothing; a shave moves a group's s largest items on a beam out together
+  (each to the group where it costs least), s chosen from SHAVE_DEPTH by the predicted
+  gain, and is kept only when J, recomputed exactly, went down.
+J never increases; the result depends on the seed only, not on the thread count.
+
+Groups are numbered by their centroid of centres of mass (x, then y) so that field
+numbers are stable.
 """
 
 from __future__ import annotations
