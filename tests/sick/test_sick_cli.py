@@ -6,11 +6,13 @@ from __future__ import annotations
 
 import json
 import os
-import select
+import queue
 import shutil
 import signal
 import subprocess
 import sys
+import tempfile
+import threading
 import time
 
 import pytest
@@ -122,38 +124,69 @@ def test_refuses_a_tampered_field(small_build, tmp_path):
     assert code == 3 and "it does not verify:\n  integrity: " in err and "fields.json" in err
 
 
-def _start_emulate(args: list[str]) -> tuple[subprocess.Popen, list[str]]:
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "fieldc.cli", "emulate", *args],
-        cwd=REPO,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    lines: list[str] = []
-    deadline = time.monotonic() + 30
+class _Emulator(subprocess.Popen):
+    """`fieldc emulate` as a child: stdout read by a thread, stderr kept in a file."""
+
+    def __init__(self, args: list[str]) -> None:
+        self.err_file = tempfile.TemporaryFile("w+")
+        super().__init__(
+            [sys.executable, "-m", "fieldc.cli", "emulate", *args],
+            cwd=REPO,
+            stdout=subprocess.PIPE,
+            stderr=self.err_file,
+            text=True,
+        )
+        self.lines: queue.Queue[str | None] = queue.Queue()
+        self.reader = threading.Thread(target=self._read, daemon=True)
+        self.reader.start()
+
+    def _read(self) -> None:
+        assert self.stdout is not None
+        for line in self.stdout:
+            self.lines.put(line.strip())
+        self.lines.put(None)
+
+    def finish(self) -> str:
+        """Wait for the exit (the caller has signalled it); close the pipes; stderr."""
+        self.wait(15)
+        self.reader.join(10)
+        assert self.stdout is not None
+        self.stdout.close()
+        self.err_file.seek(0)
+        err = self.err_file.read()
+        self.err_file.close()
+        return err
+
+
+def _start_emulate(args: list[str]) -> tuple[_Emulator, list[str]]:
+    """Start `fieldc emulate` and wait for the URLs it prints, one per line on stdout.
+
+    A thread reads the lines: select() on a buffered text pipe misses a second line that
+    arrived together with the first (it sits in Python's buffer, not in the pipe)."""
+    proc = _Emulator(args)
     want = 2 if "--pty" in args and "--listen" in args else 1
-    while len(lines) < want and time.monotonic() < deadline:
-        ready, _, _ = select.select([proc.stdout], [], [], 0.5)
-        if ready:
-            line = proc.stdout.readline()
-            if not line:
-                break
-            lines.append(line.strip())
-    if len(lines) < want:
-        proc.kill()
-        proc.wait(10)
-        pytest.fail(f"emulate did not print its URLs: {proc.stderr.read()}")
-    return proc, lines
+    urls: list[str] = []
+    deadline = time.monotonic() + 30
+    while len(urls) < want:
+        try:
+            line = proc.lines.get(timeout=max(0.0, deadline - time.monotonic()))
+        except queue.Empty:
+            line = None
+        if line is None:
+            proc.kill()
+            err = proc.finish()
+            pytest.fail(f"emulate did not print its URLs (got {urls}): {err}")
+        urls.append(line)
+    return proc, urls
 
 
-def _stop(proc: subprocess.Popen, sig: int = signal.SIGINT) -> tuple[int, str]:
+def _stop(proc: _Emulator, sig: int = signal.SIGINT) -> tuple[int, str]:
     proc.send_signal(sig)
     try:
-        _, err = proc.communicate(timeout=15)
+        err = proc.finish()
     except subprocess.TimeoutExpired:
         proc.kill()
-        proc.communicate()
+        proc.finish()
         pytest.fail("emulate did not stop on Ctrl-C")
     return proc.returncode, err
 
