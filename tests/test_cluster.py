@@ -328,3 +328,6 @@ def test_refine_builds_smaller_fields_than_kmeans_on_paper_3link(tmp_path):
     seen = req > -1
     assert (mm[group[cells]][seen] > 0).all()
     assert (need_mm[seen] <= mm[group[cells]][seen]).all()
+    # ... and `fieldc verify` proves the build on its own (an independent second route)
+    result = CliRunner().invoke(main, ["verify", str(out), "--samples", "2000"])
+    assert result.exit_code == 0, result.output

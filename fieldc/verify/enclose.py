@@ -9,9 +9,12 @@ An enclosure fits when its exact radial slack is >= 0: its parts are disks and p
 whose farthest point in every beam's footprint is computed in closed form. Shapely
 checks the same enclosure as a polygon circumscribing it, in the field's region drawn as
 a polygon inside the true one (fieldc.verify.region): where both agree, two routes say
-so; a shape closer to its field's edge than DISPUTE_M is beyond shapely's resolution and
-the exact check decides alone (counted); a shape the exact check places farther in but
-shapely does not is disputed and not placed (the proof splits it further).
+so. Where shapely cannot place a shape the exact check placed, the difference must be
+below shapely's resolution: the polygon must lie in the field's region grown by
+DISPUTE_M; then the exact check decides alone (counted as exact_only). A shape that
+leaves the region by more is disputed and not placed (the proof splits it further).
+The resolution is a distance, not a radial slack: a shape can sit far inside its own
+beams and still graze a beam boundary ray, beyond which the next beam reaches much less.
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ import numpy as np
 import shapely
 
 from fieldc.verify.arm import beam_geometry, motion_bound_m, to_plane
+from fieldc.verify.region import RESOLUTION_M
 from fieldc.verify.setup import Setup
 from fieldc.verify.swept import (
     SEGMENTS,
@@ -41,7 +45,7 @@ from fieldc.verify.zonotope import (
 
 CHUNK = 8192  # cells per work unit
 MIN_RADIUS_M = 1e-6  # keeps every polygon two-dimensional
-DISPUTE_M = 0.005  # shapely's resolution: farther inside than this it must agree
+DISPUTE_M = RESOLUTION_M  # shapely's resolution: a polygon leaving the region by more is disputed
 
 
 class Evaluator:
@@ -50,10 +54,10 @@ class Evaluator:
     run(...) -> ok (n, n_joints) bool and slack_m (n, n_joints) per link (links not asked
     for: True / inf). A piece is placed when the exact radial slack of one of its
     enclosures is >= 0 and shapely, given that enclosure's circumscribed polygon and the
-    field's inscribed region, agrees; or, where shapely cannot place it, when it lies
-    within DISPUTE_M of the field's edge (closer than shapely can resolve). Counts:
-    shapes, placed (by the exact check), shapely (confirmed), exact_only (within
-    DISPUTE_M, shapely unable), disputed (farther in, shapely disagrees: not placed).
+    field's inscribed region, agrees; or, where shapely cannot place it, when the polygon
+    leaves the region by at most DISPUTE_M (shapely's resolution). Counts: shapes,
+    placed (by the exact check), shapely (confirmed), exact_only (shapely confirms to
+    within DISPUTE_M only), disputed (shapely sees it farther out: not placed).
     """
 
     def __init__(self, setup: Setup):
@@ -132,16 +136,22 @@ class Context:
     def judge(self, rows, exact, polygon_of):
         """exact: (len(rows),) the best exact slack of one shape's enclosures;
         polygon_of(sub) -> shapely polygons of the enclosure that gave it (sub indexes
-        rows). A shape shapely cannot place counts only within DISPUTE_M of its field's
-        edge (shapely's resolution); farther in, it is disputed and not placed.
-        Returns ok, slack (len(rows),)."""
+        rows). A shape shapely cannot place counts only when its polygon leaves the
+        field's region by at most DISPUTE_M (shapely's resolution); else it is disputed
+        and not placed. Returns ok, slack (len(rows),)."""
         accepted = exact >= 0.0
         sub = np.flatnonzero(accepted)
         placed = np.zeros(len(rows), dtype=bool)
+        near = np.zeros(len(rows), dtype=bool)
         if len(sub):
-            placed[sub] = self.regions.holds(polygon_of(sub), self.field[rows[sub]])
+            polygons = polygon_of(sub)
+            fields = self.field[rows[sub]]
+            placed[sub] = self.regions.holds(polygons, fields)
+            miss = ~placed[sub]
+            if miss.any():
+                near[sub[miss]] = self.regions.within(polygons[miss], fields[miss])
         alone = accepted & ~placed
-        disputed = alone & (exact >= DISPUTE_M)
+        disputed = alone & ~near
         c = self.counts
         c["shapes"] += len(rows)
         c["placed"] += int(accepted.sum())

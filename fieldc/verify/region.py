@@ -11,6 +11,13 @@ and a point on the edge of the field of view counts as outside.
 With the `ray` footprint only the points on the rays are measured, so the check is the
 other way round: a shape is covered when it misses the forbidden set, the part of each
 ray beyond rho_i plus everything outside the field of view.
+
+`within` asks the same question of a region grown by a resolution d (the wedge union
+buffered by d; for rays, the forbidden tails starting d farther out): the shape leaves
+the region by at most d. Shapely draws curved enclosures as circumscribed polygons, so a
+shape that touches a beam's edge (a beam boundary ray, where the next beam's radius may
+be much smaller) can be placed exactly yet poke out of the polygon region by the
+polygon's overshoot; the grown region says whether that is all.
 """
 
 from __future__ import annotations
@@ -25,6 +32,7 @@ from fieldc.verify.arm import Beams
 
 ARC_POINTS = 4  # chords per beam's arc: sagitta rho (1 - cos(res / 8)), 1e-5 m at 20 m
 FAR_M = 1.0e4  # beyond any arm: the forbidden set of a ray footprint ends here
+RESOLUTION_M = 0.005  # what `within` grows the regions by: shapely's resolution here
 
 
 @dataclass(frozen=True)
@@ -37,28 +45,46 @@ class Regions:
     geoms: np.ndarray
     wedge: bool
     radius_m: np.ndarray
+    grown: np.ndarray  # (n_fields,) the same, grown by grown_m
+    grown_m: float
 
     def copy(self) -> Regions:
         """An independent prepared copy: GEOS prepared geometries build their indexes
         lazily and must not be shared between threads."""
-        geoms = shapely.from_wkb(shapely.to_wkb(self.geoms))
+        geoms, grown = (shapely.from_wkb(shapely.to_wkb(g)) for g in (self.geoms, self.grown))
         shapely.prepare(geoms)
-        return Regions(geoms=geoms, wedge=self.wedge, radius_m=self.radius_m)
+        shapely.prepare(grown)
+        return Regions(geoms, self.wedge, self.radius_m, grown, self.grown_m)
 
     def holds(self, shapes: np.ndarray, field: np.ndarray) -> np.ndarray:
         """shapes: (n,) polygons, field: (n,) int -> (n,) bool: shape covered by its field."""
-        g = self.geoms[field]
+        return self._test(self.geoms[field], shapes)
+
+    def within(self, shapes: np.ndarray, field: np.ndarray) -> np.ndarray:
+        """(n,) bool: the shape leaves its field's region by at most grown_m."""
+        return self._test(self.grown[field], shapes)
+
+    def _test(self, g: np.ndarray, shapes: np.ndarray) -> np.ndarray:
         if self.wedge:
             return shapely.contains_properly(g, shapes)
         return ~shapely.intersects(g, shapes)
 
 
-def make_regions(distances_mm: np.ndarray, beams: Beams, error_m: float) -> Regions:
+def make_regions(
+    distances_mm: np.ndarray, beams: Beams, error_m: float, grown_m: float = RESOLUTION_M
+) -> Regions:
     radius = np.asarray(distances_mm, dtype=np.float64) / 1000.0 - error_m
-    maker = _wedge_region if beams.wedge else _ray_forbidden
-    geoms = np.array([maker(r, beams) for r in radius], dtype=object)
+    if beams.wedge:
+        geoms = np.array([_wedge_region(r, beams) for r in radius], dtype=object)
+        grown = shapely.buffer(geoms, grown_m)
+    else:
+        geoms = np.array([_ray_forbidden(r, beams) for r in radius], dtype=object)
+        grown = np.array(
+            [_ray_forbidden(np.where(r > 0, r + grown_m, r), beams) for r in radius], dtype=object
+        )
     shapely.prepare(geoms)
-    return Regions(geoms=geoms, wedge=beams.wedge, radius_m=radius)
+    shapely.prepare(grown)
+    return Regions(geoms=geoms, wedge=beams.wedge, radius_m=radius, grown=grown, grown_m=grown_m)
 
 
 def _wedge_region(radius_m: np.ndarray, beams: Beams):

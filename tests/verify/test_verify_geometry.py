@@ -313,3 +313,35 @@ def test_whole_convex_outline_enclosure(seed, scale):
         pts = to_plane(qj, qphi, np.full(len(inner), bucket.link), inner).reshape(-1, 2)
         poly = shapely.MultiPoint(hull[i, : count[i]]).convex_hull
         assert (shapely.distance(poly, shapely.points(pts)) <= e[i] + 1e-12).all()
+
+
+@pytest.mark.parametrize("wedge", [True, False])
+def test_grown_region_takes_what_leaves_by_less_than_its_resolution(wedge):
+    """A disk grazing the boundary ray between a long beam and a short one: placed by the
+    exact check, not by shapely's polygon (it pokes out by the polygon's overshoot),
+    within the grown region; pushed across the ray by more than the resolution it is
+    not within."""
+    m = machine("small", **({} if wedge else {"margin: 0.2": "margin: 0.2\n  footprint: ray"}))
+    beams = beams_of(m)
+    i = beams.n // 2
+    dist = np.full((1, beams.n), 4000, dtype=np.int64)
+    dist[0, : i + 1] = 1000  # beams up to i reach 1 m, the rest 4 m
+    regions = make_regions(dist, beams, 0.06)
+    p = beams.position_m
+    edge = float(beams.plane_rad(np.array([i + 0.5]))[0])  # boundary ray of beams i, i + 1
+    inward = float(beams.plane_rad(np.array([i + 1.0]))[0]) - edge
+    normal = np.sign(inward) * np.array([-math.sin(edge), math.cos(edge)])
+    along = np.array([math.cos(edge), math.sin(edge)])
+    r = 0.3
+    geo = beam_geometry(beams)
+    for gap_m, exact_ok, within in ((2e-4, True, True), (-0.02, False, False)):
+        centre = p + 2.5 * along + (r + gap_m) * normal
+        slack = disk_slack_m(
+            centre[None], np.array([r]), np.zeros(1, np.int64), regions.radius_m, *p, geo, wedge
+        )[0]
+        polygon = shapely.Point(centre).buffer(r / math.cos(math.pi / 64), quad_segs=32)
+        field = np.zeros(1, dtype=np.int64)
+        assert (slack >= 0) == exact_ok
+        assert bool(regions.within(np.array([polygon]), field)[0]) == within
+        if wedge and exact_ok:
+            assert not regions.holds(np.array([polygon]), field)[0]  # shapely alone cannot
