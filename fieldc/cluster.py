@@ -54,15 +54,18 @@ FINE_SWEEPS = 2  # sweeps at most over levels with more items (each costs n * be
 SHAVE_STOP_GAIN = 5e-4  # shaving ends when a round gains less than this fraction of J
 
 
-def group_cells(machine, centres_deg: np.ndarray, count: int, kernel, advance=None) -> np.ndarray:
-    """The group (field) of every lookup cell by the machine's clustering method:
-    (n_cells,) int64, groups 0..k-1 all non-empty, k <= count. kernel
+def group_cells(
+    machine, centres_deg: np.ndarray, count: int, kernel, advance=None, method: str | None = None
+) -> np.ndarray:
+    """The group (field) of every lookup cell by `method` (default: the machine's
+    clustering method): (n_cells,) int64, groups 0..k-1 all non-empty, k <= count. kernel
     (fieldc.envelope.Kernel) gives exact per-pose requirements to methods that need them."""
     step = advance if advance is not None else (lambda n=1, note="": None)
     c = machine.clustering
-    if c.method == "kmeans":
+    method = c.method if method is None else method
+    if method == "kmeans":
         group = kmeans_groups(machine.arm, centres_deg, count, c.seed)
-    elif c.method == "refine":
+    elif method == "refine":
         weights = None
         if c.workload is not None:
             from fieldc.workload import load_weights
@@ -70,7 +73,7 @@ def group_cells(machine, centres_deg: np.ndarray, count: int, kernel, advance=No
             weights = load_weights(c.workload, machine.arm, centres_deg)
         group = refine_groups(machine, centres_deg, count, kernel, weights, step)
     else:  # check.py accepts only METHODS
-        raise ValueError(f"unknown clustering method {c.method!r}")
+        raise ValueError(f"unknown clustering method {method!r}")
     step(1)
     return group
 

@@ -117,7 +117,7 @@ def certificate_doc(state, hashes: dict[str, str]) -> dict:
             "latency_s": float(m.switching.latency_s),
             "max_speed_deg_s": [j.max_speed_deg_s for j in m.arm.joints],
             "outside": m.outside,
-            "clustering": m.clustering.method,
+            "clustering": "kmeans" if paper else m.clustering.method,
             "seed": int(m.clustering.seed),
         },
         "tolerance_reached_m": None if refined is None else round(refined.tolerance_reached_m, 6),

@@ -50,6 +50,6 @@ fields:
   footprint: wedge
   tolerance: 0.02
 clustering:
-  method: kmeans
+  method: refine      # the smallest fields for the count; kmeans is the paper's grouping
   seed: 0
 outside: stop

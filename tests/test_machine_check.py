@@ -153,7 +153,7 @@ def test_defaults_of_a_minimal_machine():
     assert (s.fov_deg, s.selection) == ((-45.0, 225.0), "host")
     assert (m.fields.count, m.fields.margin_m, m.fields.measurement_error_m) == (10, 0.25, 0.06)
     assert (m.fields.footprint, m.fields.tolerance_m) == ("wedge", 0.02)
-    assert (m.clustering.method, m.clustering.seed) == ("kmeans", 0)
+    assert (m.clustering.method, m.clustering.seed) == ("refine", 0)
     assert m.switching.latency_s == 0.0 and m.outside == "stop"
 
 

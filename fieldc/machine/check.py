@@ -670,7 +670,7 @@ class _Checker:
         )
         if m is None:
             return None
-        method: str | None = "kmeans"
+        method: str | None = "refine"
         if "method" in m:
             method = self.choice(m["method"], "clustering.method", METHODS)
         seed: int | None = 0

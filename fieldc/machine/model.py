@@ -67,7 +67,7 @@ class FieldsSpec:
 
 @dataclass(frozen=True)
 class Clustering:
-    method: str = "kmeans"
+    method: str = "refine"
     seed: int = 0
     workload: str | None = None  # CSV of recorded joint angles (path as written)
 

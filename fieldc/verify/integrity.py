@@ -345,7 +345,7 @@ def _inputs(m: Machine, cert: dict, paper: bool, n_fields: int | None, problems:
             )
     texts: dict[str, object] = {
         "outside": m.outside,
-        "clustering": m.clustering.method,
+        "clustering": "kmeans" if paper else m.clustering.method,
         "seed": m.clustering.seed,
     }
     if not paper:

@@ -147,7 +147,7 @@ def handmade(folder: Path, *, footprint: str = "wedge", outside: str = "stop") -
                 "latency_s": 0.0,
                 "max_speed_deg_s": [None, None],
                 "outside": outside,
-                "clustering": "kmeans",
+                "clustering": "refine",
                 "seed": 0,
             },
             "fields": [{"index": k} for k in range(len(mm))],
