@@ -331,3 +331,22 @@ def test_refine_builds_smaller_fields_than_kmeans_on_paper_3link(tmp_path):
     # ... and `fieldc verify` proves the build on its own (an independent second route)
     result = CliRunner().invoke(main, ["verify", str(out), "--samples", "2000"])
     assert result.exit_code == 0, result.output
+
+
+def test_the_papers_method_groups_by_kmeans_whatever_the_machine_says(small, tmp_path):
+    """`--method paper` is the paper's section 4: k-means on the centre of mass, also
+    when the machine asks for refine (the default); its certificate says so."""
+    assert "method: refine" in SMALL
+    path = tmp_path / "m.yaml"
+    path.write_text(SMALL)
+    out = tmp_path / "out"
+    args = ["build", str(path), "--method", "paper", "-o", str(out), "-q"]
+    result = CliRunner().invoke(main, args)
+    assert result.exit_code == 0, result.output
+    lookup = np.array(json.loads((out / "lookup.json").read_text())["field_of_cell"])
+    m = small.machine
+    want = kmeans_groups(m.arm, small.centres_deg, m.fields.count, m.clustering.seed)
+    assert (lookup == want).all()
+    assert not (lookup == refine_groups(m, small.centres_deg, m.fields.count, small.kernel)).all()
+    cert = json.loads((out / "certificate.json").read_text())
+    assert cert["inputs"]["clustering"] == "kmeans"
