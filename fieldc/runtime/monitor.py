@@ -7,20 +7,32 @@ u32 system counter, f32 distance scale, f32 distance offset, u32 angle scale, i3
 offset, u8 result (0 invalid, 1 free, 2 infringed), 3 x u16 (unknown), u16 time state and,
 when it is 1, a time stamp (u16 year, 5 x u8 month..second, u32 microseconds).
 
-The link asks for the current record per pose (`sRN LFErec`) over fieldc.sick's transport,
-so every answer is fresh; in telegram mode it first switches the field set
-(`sWN ActiveFieldSet`) when the pose needs another one.
+The link subscribes to the event at the start (`sEN LFErec 1` -> `sEA LFErec 1`) over
+fieldc.sick's transport, which keeps the latest `sSN LFErec` record as the scanner sends
+them (at its evaluation rate and on a change), and unsubscribes (`sEN LFErec 0`) at the
+end, also on Ctrl-C. Each pose is answered from the newest record that arrived after the
+pose was read, waiting up to the timeout for one, so a result is never older than its pose;
+in telegram mode, when the pose needs another field set, the link first switches it
+(`sWN ActiveFieldSet`) and takes a record that arrived after the switch was acknowledged,
+never a record of the previous set. The input is read by a helper thread, so that while
+no pose comes the link still takes in the events (they would fill the connection's
+buffers or overrun a serial line).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable
+import queue
+import threading
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 
 from fieldc.errors import DeviceError, InputError
 from fieldc.runtime.lookup import Runtime, parse_angles
 
 RESULT_NAMES = {0: "invalid", 1: "free", 2: "infringed"}
+EVENT = "LFErec"
+IDLE_POLL_S = 0.1  # while no pose arrives, take in the scanner's events this often
+UNSUBSCRIBE_TIMEOUT_S = 2.0  # at most, on the way out
 
 
 @dataclass(frozen=True)
@@ -69,27 +81,55 @@ def _read_lferec(body: bytes, dialect: str, always_timestamp: bool) -> list[Fiel
 
 
 class ScannerLink:
-    """LFErec results and field-set switching over one fieldc.sick Transport."""
+    """LFErec events and field-set switching over one fieldc.sick Transport."""
 
     def __init__(self, transport):
         self.transport = transport
         self.dialect = transport.settings.dialect
         self.active_set: int | None = None
+        self.subscribed = False
 
-    def results(self) -> dict[int, int]:
-        from fieldc.sick.cola import Telegram
+    def subscribe(self) -> None:
+        """`sEN LFErec 1`: from now on the scanner sends its records."""
+        from fieldc.sick.transport import RefusedError
 
-        answer = self.transport.request(Telegram("sRN", "LFErec", b"", self.dialect), "sRA")
-        return decode_lferec(answer.body, self.dialect)
+        try:
+            self.transport.subscribe(EVENT)
+        except RefusedError as exc:
+            raise DeviceError(
+                f"{exc}: the scanner does not report field results as {EVENT} events"
+            ) from None
+        self.subscribed = True
 
-    def activate_field_set(self, value: int) -> None:
-        """`sWN ActiveFieldSet <u16 value>`, only when it changes."""
+    def unsubscribe(self) -> None:
+        """`sEN LFErec 0`, if subscribed on a connection that is still up (a failed one
+        was closed, and with it the subscription on TCP)."""
+        if not self.subscribed or not self.transport.is_open:
+            return
+        self.subscribed = False
+        timeout_s = min(self.transport.settings.timeout_s, UNSUBSCRIBE_TIMEOUT_S)
+        self.transport.subscribe(EVENT, on=False, timeout_s=timeout_s)
+
+    def idle(self) -> None:
+        """Take in the events that arrived (the cache keeps the latest)."""
+        self.transport.poll()
+
+    def results(self, after: int | None = None) -> dict[int, int]:
+        """The field results of the newest record that arrived after this call began, or
+        after event number `after` (the transport's event_seq); waits for one."""
+        event = self.transport.next_event(EVENT, after=after)
+        return decode_lferec(event.body, self.dialect)
+
+    def activate_field_set(self, value: int) -> int | None:
+        """`sWN ActiveFieldSet <u16 value>`, only when it changes. Returns the transport's
+        event_seq when the switch was acknowledged (records after it show the new set), or
+        None when the set was already active."""
         from fieldc.sick.cola import Telegram
         from fieldc.sick.transport import RefusedError
         from fieldc.sick.values import writer
 
         if value == self.active_set:
-            return
+            return None
         w = writer(self.dialect)
         w.int("u16", value)
         try:
@@ -103,6 +143,7 @@ class ScannerLink:
                 "access level)"
             ) from None
         self.active_set = value
+        return self.transport.event_seq
 
 
 def pose_record(rt: Runtime, line_no: int, text: str, link: ScannerLink) -> dict:
@@ -125,9 +166,10 @@ def pose_record(rt: Runtime, line_no: int, text: str, link: ScannerLink) -> dict
         return record
     activation = sel.activation
     assert activation is not None
+    switched = None
     if activation.mode == "telegram":
-        link.activate_field_set(activation.value)
-    code = link.results().get(activation.lferec_field)
+        switched = link.activate_field_set(activation.value)
+    code = link.results(after=switched).get(activation.lferec_field)
     state = "missing" if code is None else RESULT_NAMES.get(code, "invalid")
     record.update(
         state=state,
@@ -141,14 +183,68 @@ def pose_record(rt: Runtime, line_no: int, text: str, link: ScannerLink) -> dict
 def run_monitor(
     rt: Runtime, lines: Iterable[str], link: ScannerLink, emit: Callable[[dict], None]
 ) -> int:
-    """One record per pose line (blank lines and # comments skipped) until the input ends.
-    Returns how many lines were no pose. DeviceError ends it (the link failed)."""
+    """Subscribe, then one record per pose line (blank lines and # comments skipped) until
+    the input ends; unsubscribe on the way out (also on Ctrl-C or an error). Returns how
+    many lines were no pose. DeviceError ends it (the link failed)."""
     bad = 0
-    for line_no, line in enumerate(lines, 1):
-        text = line.split("#", 1)[0].strip()
-        if not text:
-            continue
-        record = pose_record(rt, line_no, text, link)
-        bad += record["state"] == "error"
-        emit(record)
+    link.subscribe()
+    poses = _read_ahead(lines, link.idle)
+    try:
+        for line_no, line in enumerate(poses, 1):
+            text = line.split("#", 1)[0].strip()
+            if not text:
+                continue
+            record = pose_record(rt, line_no, text, link)
+            bad += record["state"] == "error"
+            emit(record)
+    except BaseException:
+        poses.close()
+        try:
+            link.unsubscribe()
+        except DeviceError:
+            pass  # the first failure is the one to report
+        raise
+    link.unsubscribe()
     return bad
+
+
+def _read_ahead(lines: Iterable[str], idle: Callable[[], None]) -> Iterator[str]:
+    """The lines, read by a helper thread; `idle()` runs every IDLE_POLL_S while none is
+    there. The thread is a daemon: it may be blocked on a terminal when Ctrl-C ends it."""
+    q: queue.Queue = queue.Queue(maxsize=64)
+    stop = threading.Event()
+
+    def put(item) -> bool:
+        while not stop.is_set():
+            try:
+                q.put(item, timeout=IDLE_POLL_S)
+                return True
+            except queue.Full:
+                pass
+        return False
+
+    def feed() -> None:
+        try:
+            for line in lines:
+                if not put((line, None)):
+                    return
+        except BaseException as exc:  # noqa: BLE001 - handed to the reading thread
+            put((None, exc))
+            return
+        put((None, None))
+
+    threading.Thread(target=feed, name="fieldc-monitor-input", daemon=True).start()
+    try:
+        while True:
+            try:
+                line, error = q.get(timeout=IDLE_POLL_S)
+            except queue.Empty:
+                idle()
+                continue
+            if error is not None:
+                raise error
+            if line is None:
+                return
+            yield line
+    finally:
+        stop.set()

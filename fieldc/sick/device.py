@@ -10,6 +10,13 @@ models (TiM781: 16 sets of 3 consecutive variables) take `sWN FieldSetSelectionM
 (logged in) and then `sWN ActiveFieldSet <u16 1..16>`. LFErec reports every evaluable
 variable k as field k + 1, on TiM781 too (a real TiM reports only the active set's three
 fields as 1..3; tests that need that, e.g. tests/runtime, layer it on `_record`).
+
+Events: `sEN LFErec 1` -> `sEA LFErec 1` and the current record as `sSN LFErec` right
+away; the subscription belongs to the connection (its Session) until `sEN LFErec 0` ->
+`sEA LFErec 0`. Other event names answer sFA 0x0F (unknown event), a value other than 0 or
+1 sFA 0x04. While a connection is subscribed, emulator.py sends it `events(session)`
+whenever `generation` moves (a result override, a field written, another field set: what
+can change a field's result) and periodically. `wait_change` is what it waits on.
 """
 
 from __future__ import annotations
@@ -18,8 +25,9 @@ import json
 import os
 import tempfile
 import threading
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from fractions import Fraction
+from functools import lru_cache
 from pathlib import Path
 
 from fieldc.catalog import ScannerModel, angle_scale
@@ -41,13 +49,16 @@ STATE_FORMAT = "fieldc.emulator/1"
 WRITE_LEVEL = 3  # field variables need the authorized client level (or higher)
 FIELD_SET_SIZE = {"TiM781": 3}  # models that switch field sets of this many variables
 FIELD_SETS = 16
+EVENTS = ("LFErec",)  # what `sEN` subscribes to; anything else is sFA 0x0F
 
 
 @dataclass
 class Session:
-    """Per connection: the access level reached by SetAccessMode (0 = not logged in)."""
+    """Per connection: the access level reached by SetAccessMode (0 = not logged in) and
+    the events subscribed with `sEN name 1`."""
 
     level: int = 0
+    events: set[str] = field(default_factory=set)
 
 
 def factory_header(model: ScannerModel) -> FieldHeader:
@@ -82,6 +93,8 @@ class EmulatedScanner:
         self.passwords = {2: FACTORY_PASSWORDS[2], 3: password}
         self.deny_write = deny_write  # fault injection: writes answer sFA 0x0A
         self._lock = threading.Lock()
+        self._changed = threading.Condition(self._lock)
+        self.generation = 0  # moves whenever a field's LFErec result may have changed
         self._clock = 0
         self.variables = self._load()
         self.results: dict[str, int] = {}  # variable -> LFErec result override (2 infringed)
@@ -89,9 +102,33 @@ class EmulatedScanner:
         self.active_field_set = 1  # 1-based
 
     def set_result(self, variable: str, result: int) -> None:
-        """Make LFErec report `result` (0 invalid, 1 free, 2 infringed) for `variable`."""
+        """Make LFErec report `result` (0 invalid, 1 free, 2 infringed) for `variable`;
+        subscribed connections get a record (a real device reports a change at once)."""
         with self._lock:
-            self.results[variable] = result
+            if self.results.get(variable) != result:
+                self.results[variable] = result
+                self._bump()
+
+    def _bump(self) -> None:
+        """Called with the lock held: the LFErec results may differ now."""
+        self.generation += 1
+        self._changed.notify_all()
+
+    def wait_change(self, seen: int, timeout_s: float) -> int:
+        """Block until `generation` differs from `seen` or `timeout_s` passed; return it."""
+        with self._changed:
+            self._changed.wait_for(lambda: self.generation != seen, timeout_s)
+            return self.generation
+
+    def events(self, session: Session, dialect: str) -> list[Telegram]:
+        """The `sSN` telegrams a subscribed connection gets now (none if not subscribed)."""
+        with self._lock:
+            self._clock += 1
+            return [
+                Telegram("sSN", name, self._record(name, dialect), dialect)
+                for name in EVENTS
+                if name in session.events
+            ]
 
     # --- state ---------------------------------------------------------------------------
 
@@ -196,7 +233,7 @@ class EmulatedScanner:
         if t.command == "sWN":
             return self._write(t, session, dialect)
         if t.command == "sEN":
-            if t.name != "LFErec":
+            if t.name not in EVENTS:
                 return fail(0x0F)
             try:
                 r = reader(t.dialect, t.body)
@@ -204,9 +241,14 @@ class EmulatedScanner:
                 r.done()
             except DecodeError as exc:
                 return fail(exc.sfa_code)
+            if on not in (0, 1):
+                return fail(0x04)
             answers = [answer("sEA", [("u8", on)])]
             if on:
-                answers.append(Telegram("sSN", "LFErec", self._record("LFErec", dialect), dialect))
+                session.events.add(t.name)
+                answers.append(Telegram("sSN", t.name, self._record(t.name, dialect), dialect))
+            else:
+                session.events.discard(t.name)
             return answers
         return fail(0x0C)
 
@@ -232,7 +274,9 @@ class EmulatedScanner:
         else:
             if self.selection_method != 1 or not 1 <= value <= FIELD_SETS:
                 return [error_telegram(0x04, dialect)]
-            self.active_field_set = value
+            if value != self.active_field_set:
+                self.active_field_set = value
+                self._bump()  # a TiM reports the new set's fields
         return [Telegram("sWA", t.name, b"", dialect)]
 
     def _write(self, t: Telegram, session: Session, dialect: str) -> list[Telegram]:
@@ -250,6 +294,7 @@ class EmulatedScanner:
         if not self._fits(var):
             return [error_telegram(0x04, dialect)]
         self.variables[t.name] = encode_field(var, "b")
+        self._bump()
         return [Telegram("sWA", t.name, b"", dialect)]
 
     def _fits(self, var: FieldVariable) -> bool:
@@ -286,20 +331,28 @@ class EmulatedScanner:
                 w.int("u8", 0)
             w.int("u16", 0)
             return w.getvalue()
-        decoded = [(k, decode_field(v)) for k, v in sorted(self.variables.items())]
-        fields = [(k, f) for k, f in decoded if isinstance(f, FieldVariable)]
+        decoded = [(k, _evaluated(v)) for k, v in sorted(self.variables.items())]
+        fields = [(k, f) for k, f in decoded if f is not None]
         w.int("u16", len(fields))
-        for i, (name, f) in enumerate(fields):
+        for i, (name, (header, configured)) in enumerate(fields):
             w.int("u16", 1)  # version
             w.int("u8", i + 1)  # field index
             w.int("u32", self._clock)  # system counter
-            w.f32(f.header.distance_scale)
-            w.f32(f.header.distance_offset_mm)
-            w.int("u32", f.header.angle_scale)
-            w.int("i32", f.header.angle_offset)
-            result = self.results.get(name, 1) if f.configured else 0
+            w.f32(header.distance_scale)
+            w.f32(header.distance_offset_mm)
+            w.int("u32", header.angle_scale)
+            w.int("i32", header.angle_offset)
+            result = self.results.get(name, 1) if configured else 0
             w.int("u8", result)  # 0 invalid, 1 free, 2 infringed
             for _ in range(3):
                 w.int("u16", 0)
             w.int("u16", 0)  # time state: no timestamp
         return w.getvalue()
+
+
+@lru_cache(maxsize=256)
+def _evaluated(data: bytes) -> tuple[FieldHeader, bool] | None:
+    """A variable's header and whether it is configured; None when it is no field. Cached:
+    decoding every field for every record (events, several a second) costs milliseconds."""
+    f = decode_field(data)
+    return (f.header, f.configured) if isinstance(f, FieldVariable) else None

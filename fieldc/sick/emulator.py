@@ -2,10 +2,18 @@
 pyserial opens like a serial port, plus fault injection for tests.
 
 Like a real host port it speaks one dialect (CoLa-B by default) and stays silent to frames
-of the other one. Faults are one-shot and count the frames received since the start,
-across connections: drop the connection instead of answering frame N+1, corrupt the
-answer to frame N, delay the answer to frame N, answer in the wrong dialect, refuse writes
-of some variables with sFA 0x0A.
+of the other one. A connection subscribed to LFErec (`sEN LFErec 1`, see device.py) gets
+`sSN LFErec` telegrams from a second thread: at once when a result may have changed and
+every `event_interval_s` (a real device reports at its evaluation rate). Answers and events
+share one writer lock per connection, and an event record is built and written under it,
+so frames never interleave and a record written after an answer reflects the state the
+answer left. Events are skipped, not queued, while the peer does not read (a full socket
+or pty buffer), as a serial line would lose them.
+
+Faults are one-shot and count the frames received since the start, across connections:
+drop the connection instead of answering frame N+1, corrupt the answer to frame N, delay
+the answer to frame N, answer in the wrong dialect, refuse writes of some variables with
+sFA 0x0A.
 
     with Emulator(EmulatedScanner(MODELS["LMS151"])) as emu:
         host, port = emu.start_tcp()          # socket://127.0.0.1:<port>
@@ -28,6 +36,7 @@ from fieldc.sick.cola import FrameError, FrameSplitter, Telegram, parse_payload
 from fieldc.sick.device import EmulatedScanner, Session
 
 POLL_S = 0.1  # how often the serving threads look at the stop flag
+EVENT_INTERVAL_S = 0.2  # a subscribed connection gets an LFErec record at least this often
 
 
 @dataclass(frozen=True)
@@ -76,12 +85,16 @@ class Emulator:
         dialect: str = "b",
         faults: Faults = Faults(),
         log: Callable[[str], None] | None = None,
+        event_interval_s: float = EVENT_INTERVAL_S,
     ):
         self.scanner = scanner
         self.dialect = dialect
         self.faults = faults
         self.log = log or (lambda _msg: None)
+        self.event_interval_s = event_interval_s
         self.frames_received = 0
+        self.events_sent = 0  # sSN telegrams written by the event threads, all connections
+        self._sent = threading.Condition()
         self._spent: set[str] = set()
         self._count_lock = threading.Lock()
         self._stop = threading.Event()
@@ -148,6 +161,12 @@ class Emulator:
         while not self._stop.wait(0.5):
             pass
 
+    def wait_events_sent(self, count: int, timeout_s: float) -> bool:
+        """Block until the event threads have written `count` sSN telegrams in all (tests:
+        the bytes are on their way when it returns True)."""
+        with self._sent:
+            return self._sent.wait_for(lambda: self.events_sent >= count, timeout_s)
+
     # --- serving ---------------------------------------------------------------------------
 
     def _serve_socket(self, conn: socket.socket) -> None:
@@ -163,8 +182,11 @@ class Emulator:
             except OSError:
                 return None
 
+        def writable() -> bool:
+            return bool(select.select([], [conn], [], 0)[1])
+
         try:
-            self._serve(read, conn.sendall, can_drop=True)
+            self._serve(read, conn.sendall, writable, can_drop=True)
         finally:
             conn.close()
 
@@ -178,12 +200,21 @@ class Emulator:
             except OSError:
                 return None
 
+        def writable() -> bool:
+            return bool(select.select([], [master], [], 0)[1])
+
         def write(data: bytes) -> None:
-            while data:
-                data = data[os.write(master, data) :]
+            while data:  # never blocks for good: nobody may be reading the other end
+                if self._stop.is_set():
+                    return
+                if select.select([], [master], [], POLL_S)[1]:
+                    data = data[os.write(master, data) :]
 
         # a pty cannot hang up: after a dropped "connection" a fresh session starts
-        while not self._stop.is_set() and self._serve(read, write, can_drop=False) == "dropped":
+        while (
+            not self._stop.is_set()
+            and self._serve(read, write, writable, can_drop=False) == "dropped"
+        ):
             pass
 
     def _one_shot(self, name: str, frame_no: int, at: int | None) -> bool:
@@ -192,11 +223,36 @@ class Emulator:
         self._spent.add(name)
         return True
 
-    def _serve(self, read: Callable, write: Callable, can_drop: bool) -> str:
+    def _serve(self, read: Callable, write: Callable, writable: Callable, can_drop: bool) -> str:
         """Answer frames until the peer closes ("closed"), a drop fault ("dropped") or
-        stop() ("stopped")."""
-        splitter = FrameSplitter(self.dialect)
+        stop() ("stopped"); events go out from a second thread meanwhile."""
         session = Session()
+        f = self.faults
+        out = self.dialect if not f.wrong_dialect else ("a" if self.dialect == "b" else "b")
+        send_lock = threading.Lock()  # the one writer lock of this connection
+        done = threading.Event()
+        events = threading.Thread(
+            target=self._send_events,
+            args=(session, out, send_lock, write, writable, done),
+            daemon=True,
+        )
+        events.start()
+        try:
+            return self._answer(read, write, session, out, send_lock, can_drop)
+        finally:
+            done.set()
+            events.join()
+
+    def _answer(
+        self,
+        read: Callable,
+        write: Callable,
+        session: Session,
+        out: str,
+        send_lock: threading.Lock,
+        can_drop: bool,
+    ) -> str:
+        splitter = FrameSplitter(self.dialect)
         f = self.faults
         while not self._stop.is_set():
             data = read()
@@ -223,19 +279,51 @@ class Emulator:
                     if not can_drop:
                         time.sleep(POLL_S)
                     return "dropped"
-                out = self.dialect if not f.wrong_dialect else ("a" if self.dialect == "b" else "b")
-                answers = self.scanner.handle(request, session, out)
-                data_out = b"".join(a.frame() for a in answers)
-                if self._one_shot("corrupt", n, f.corrupt_answer):
-                    data_out = _corrupt(data_out, answers[0], out)
-                if f.delay_answer is not None and self._one_shot("delay", n, f.delay_answer[0]):
-                    if self._stop.wait(f.delay_answer[1]):
-                        return "stopped"
-                try:
-                    write(data_out)
-                except OSError:
-                    return "closed"
+                with send_lock:
+                    answers = self.scanner.handle(request, session, out)
+                    data_out = b"".join(a.frame() for a in answers)
+                    if self._one_shot("corrupt", n, f.corrupt_answer):
+                        data_out = _corrupt(data_out, answers[0], out)
+                    delay = f.delay_answer
+                    if delay is not None and self._one_shot("delay", n, delay[0]):
+                        if self._stop.wait(delay[1]):
+                            return "stopped"
+                    try:
+                        write(data_out)
+                    except OSError:
+                        return "closed"
         return "stopped"
+
+    def _send_events(
+        self,
+        session: Session,
+        dialect: str,
+        send_lock: threading.Lock,
+        write: Callable,
+        writable: Callable,
+        done: threading.Event,
+    ) -> None:
+        """The event thread of one connection: the subscribed records whenever the
+        scanner's generation moves and every event_interval_s, until `done`."""
+        seen = self.scanner.generation
+        due = time.monotonic() + self.event_interval_s
+        while not (done.is_set() or self._stop.is_set()):
+            wait = min(POLL_S, max(0.0, due - time.monotonic()))
+            generation = self.scanner.wait_change(seen, wait)
+            if generation == seen and time.monotonic() < due:
+                continue
+            seen, due = generation, time.monotonic() + self.event_interval_s
+            with send_lock:  # built and written in one go: nothing overtakes the record
+                if done.is_set() or not session.events or not writable():
+                    continue
+                telegrams = self.scanner.events(session, dialect)
+                try:
+                    write(b"".join(t.frame() for t in telegrams))
+                except OSError:
+                    return  # the answering thread sees the closed connection too
+            with self._sent:
+                self.events_sent += len(telegrams)
+                self._sent.notify_all()
 
 
 def _corrupt(data: bytes, first: Telegram, dialect: str) -> bytes:
