@@ -214,12 +214,18 @@ def cell_profiles_mm(machine, kernel, centres_deg: np.ndarray, counts) -> np.nda
 
 
 def _beams_in_use(profiles: np.ndarray) -> np.ndarray:
-    """The columns of profiles (n, n_beams) that are not 0 for every cell, as a new
-    contiguous array (n, n_used)."""
+    """The columns of profiles (n, n_beams) that are not 0 for every cell: (n, n_used),
+    compacted in place in profiles' own buffer, which is then shrunk (no second copy of
+    the largest array of the build)."""
     used = np.flatnonzero(_any_column(profiles))
     if len(used) == profiles.shape[1]:
         return profiles
-    return _take_columns(profiles, used)
+    n, k = profiles.shape[0], len(used)
+    if profiles.base is not None or not profiles.flags.c_contiguous:
+        return np.ascontiguousarray(profiles[:, used])
+    _compact_columns(profiles.reshape(-1), profiles.shape[1], used)
+    profiles.resize(n * k, refcheck=False)  # realloc: the tail goes back to the system
+    return profiles.reshape(n, k)
 
 
 @nb.njit(cache=True)
@@ -233,13 +239,16 @@ def _any_column(profiles):
     return out
 
 
-@nb.njit(cache=True, parallel=True)
-def _take_columns(profiles, used):
-    out = np.empty((profiles.shape[0], len(used)), dtype=profiles.dtype)
-    for c in nb.prange(profiles.shape[0]):
-        for r in range(len(used)):
-            out[c, r] = profiles[c, used[r]]
-    return out
+@nb.njit(cache=True)
+def _compact_columns(flat, width, used):
+    """Row c's used columns to flat[c * len(used):]: every write lands at or before what
+    is still to be read (rows in order, columns ascending), so in place is safe."""
+    k = len(used)
+    for c in range(flat.shape[0] // width):
+        src = c * width
+        dst = c * k
+        for r in range(k):
+            flat[dst + r] = flat[src + used[r]]
 
 
 def block_levels(counts: tuple[int, ...]) -> list[np.ndarray]:

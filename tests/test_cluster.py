@@ -350,3 +350,21 @@ def test_the_papers_method_groups_by_kmeans_whatever_the_machine_says(small, tmp
     assert not (lookup == refine_groups(m, small.centres_deg, m.fields.count, small.kernel)).all()
     cert = json.loads((out / "certificate.json").read_text())
     assert cert["inputs"]["clustering"] == "kmeans"
+
+
+@pytest.mark.parametrize("shape", [(1, 5), (37, 11), (1000, 64)])
+def test_beams_in_use_drops_the_empty_columns_in_place(shape):
+    """The result equals numpy's column selection; the argument's buffer is reused (it
+    is consumed), and an array that does not own its buffer is copied instead."""
+    rng = np.random.default_rng(shape[0])
+    prof = rng.integers(1, 3000, shape).astype(np.uint16)
+    prof[:, rng.random(shape[1]) < 0.4] = 0
+    prof[:, 0] = 0
+    want = prof[:, (prof > 0).any(axis=0)].copy()
+    view = np.zeros((shape[0], shape[1] + 1), dtype=np.uint16)[:, 1:]  # not its own buffer
+    view[:] = prof
+    got = cluster._beams_in_use(prof)
+    assert got.shape == want.shape and (got == want).all()
+    assert np.shares_memory(got, prof)
+    kept = cluster._beams_in_use(view)
+    assert (kept == want).all() and not np.shares_memory(kept, view)
