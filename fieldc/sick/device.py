@@ -15,8 +15,8 @@ Events: `sEN LFErec 1` -> `sEA LFErec 1` and the current record as `sSN LFErec` 
 away; the subscription belongs to the connection (its Session) until `sEN LFErec 0` ->
 `sEA LFErec 0`. Other event names answer sFA 0x0F (unknown event), a value other than 0 or
 1 sFA 0x04. While a connection is subscribed, emulator.py sends it `events(session)`
-whenever `generation` moves (a result override, a field written, another field set: what
-can change a field's result) and periodically. `wait_change` is what it waits on.
+whenever `generation` moves (a result override, a field written, a field set selected:
+what can change a field's result) and periodically. `wait_change` is what it waits on.
 """
 
 from __future__ import annotations
@@ -274,9 +274,8 @@ class EmulatedScanner:
         else:
             if self.selection_method != 1 or not 1 <= value <= FIELD_SETS:
                 return [error_telegram(0x04, dialect)]
-            if value != self.active_field_set:
-                self.active_field_set = value
-                self._bump()  # a TiM reports the new set's fields
+            self.active_field_set = value
+            self._bump()  # a TiM reports the (new) set's fields
         return [Telegram("sWA", t.name, b"", dialect)]
 
     def _write(self, t: Telegram, session: Session, dialect: str) -> list[Telegram]:
