@@ -109,7 +109,7 @@ def export_c(outdir: str, out_dir: str | None) -> None:
     type=click.FloatRange(min=0.1),
     default=5.0,
     show_default=True,
-    help="Seconds to wait for each answer.",
+    help="Seconds to wait for each answer and for each LFErec record.",
 )
 @click.option(
     "--allow-unproved", is_flag=True, help="Monitor a build that is not proved (testing)."
@@ -127,9 +127,11 @@ def monitor(
 ) -> None:
     """Read joint angles from stdin, one pose per line (degrees, separated by spaces or
     commas), and print for each pose one JSON line: the field the build OUTDIR selects and
-    whether the scanner reports it free or infringed (LFErec). `state` is free,
-    infringed, invalid (the scanner does not evaluate that field), missing, stop (outside
-    the joint box) or error (the line is no pose); only free means clear. Exit 1 at the
+    whether the scanner reports it free or infringed, from the newest LFErec record it
+    sent after the pose was read (subscribed at the start, unsubscribed at the end).
+    `state` is free, infringed, invalid (the scanner does not evaluate that field),
+    missing, stop (outside the joint box) or error (the line is no pose); only free means
+    clear. Exit 1 at the
     end if any line was no pose; exit 4 when the scanner fails."""
     import sys
 

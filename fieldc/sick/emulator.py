@@ -22,10 +22,13 @@ sFA 0x0A.
 
 from __future__ import annotations
 
+import fcntl
 import os
 import select
 import socket
 import socketserver
+import struct
+import termios
 import threading
 import time
 import tty
@@ -37,6 +40,7 @@ from fieldc.sick.device import EmulatedScanner, Session
 
 POLL_S = 0.1  # how often the serving threads look at the stop flag
 EVENT_INTERVAL_S = 0.2  # a subscribed connection gets an LFErec record at least this often
+PTY_BACKLOG = 2048  # unread bytes on a pty beyond which events are skipped (nobody reads)
 
 
 @dataclass(frozen=True)
@@ -128,7 +132,7 @@ class Emulator:
         master, slave = os.openpty()
         tty.setraw(slave)
         self._pty_fds = (master, slave)
-        thread = threading.Thread(target=self._serve_pty, args=(master,), daemon=True)
+        thread = threading.Thread(target=self._serve_pty, args=(master, slave), daemon=True)
         thread.start()
         self._threads.append(thread)
         return os.ttyname(slave)
@@ -190,7 +194,7 @@ class Emulator:
         finally:
             conn.close()
 
-    def _serve_pty(self, master: int) -> None:
+    def _serve_pty(self, master: int, slave: int) -> None:
         def read() -> bytes | None:
             ready, _, _ = select.select([master], [], [], POLL_S)
             if not ready:
@@ -201,7 +205,12 @@ class Emulator:
                 return None
 
         def writable() -> bool:
-            return bool(select.select([], [master], [], 0)[1])
+            # a pty has no peer to lose: a backlog on our side of it means nobody reads
+            try:
+                unread = struct.unpack("i", fcntl.ioctl(slave, termios.FIONREAD, b"\0" * 4))[0]
+            except OSError:
+                return False
+            return unread < PTY_BACKLOG and bool(select.select([], [master], [], 0)[1])
 
         def write(data: bytes) -> None:
             while data:  # never blocks for good: nobody may be reading the other end
