@@ -24,6 +24,11 @@ and alternates two moves, first on the blocks, then on every cell:
   gain, and is kept only when J, recomputed exactly, went down.
 J never increases; the result depends on the seed only, not on the thread count.
 
+The per-cell profiles take n_cells x n_beams x 2 bytes (thor: 0.8 GB before the unused
+beams are dropped). Where that exceeds PROFILE_BUDGET_BYTES, the search ends at the
+finest level of blocks whose profiles fit: they are reduced from the corner planes as
+they are computed, and every block's cells share a group.
+
 Groups are numbered by their centroid of centres of mass (x, then y) so that field
 numbers are stable.
 """
@@ -52,6 +57,7 @@ SHAVE_MAX_ITEMS = 65536  # levels with more items get FINE_SWEEPS and FINE_SHAVE
 FINE_SHAVE_ROUNDS = 3
 FINE_SWEEPS = 2  # sweeps at most over levels with more items (each costs n * beams)
 SHAVE_STOP_GAIN = 5e-4  # shaving ends when a round gains less than this fraction of J
+PROFILE_BUDGET_BYTES = 2 << 30  # the search works on blocks whose profiles fit in this
 
 
 def group_cells(
@@ -121,16 +127,24 @@ def refine_groups(
     n = len(centres_deg)
     w = np.ones(n) if weights is None else np.asarray(weights, dtype=np.float64)
     counts = grid_counts(machine.arm, centres_deg)
-    profiles_mm = _beams_in_use(cell_profiles_mm(machine, kernel, centres_deg, counts))
-    advance(0, "requirements")
     levels = block_levels(counts) if counts is not None else [np.arange(n)]
+    # the finest level whose profiles fit the budget is computed; coarser ones from it
+    row_bytes = 2 * kernel.beams.n
+    while len(levels) > 1 and (int(levels[-1].max()) + 1) * row_bytes > PROFILE_BUDGET_BYTES:
+        levels.pop()
+    finest = levels[-1]
+    n_finest = int(finest.max()) + 1
+    profiles_mm = _beams_in_use(
+        cell_profiles_mm(machine, kernel, centres_deg, counts, finest, n_finest)
+    )
+    advance(0, "requirements")
     k = max(1, min(count, n))
     com = centre_of_mass_m(machine.arm, centres_deg)
     group = None
     for depth, block in enumerate(levels):
         n_blocks = int(block.max()) + 1
         bw = np.bincount(block, weights=w, minlength=n_blocks)
-        prof = _block_max(profiles_mm, block, n_blocks)
+        prof = _block_max(profiles_mm, _coarser(finest, n_finest, block), n_blocks)
         if group is None:
             start = _start_groups(com, w, block, n_blocks, k, machine.clustering.seed)
         else:
@@ -174,14 +188,27 @@ def _to_mm_nb(req, error_m, limit):
     return out
 
 
-def cell_profiles_mm(machine, kernel, centres_deg: np.ndarray, counts) -> np.ndarray:
+def cell_profiles_mm(
+    machine,
+    kernel,
+    centres_deg: np.ndarray,
+    counts,
+    block: np.ndarray | None = None,
+    n_blocks: int = 0,
+) -> np.ndarray:
     """Per-cell per-beam requirement: (n_cells, n_beams) uint16 mm, 0 = nothing; the
     maximum over the cell box's corners when counts (cells per joint) is given, else the
-    exact requirement at the centre. Measurement error added, rounded up."""
+    exact requirement at the centre. Measurement error added, rounded up.
+
+    With block ((n_cells,) int64 in [0, n_blocks), counts given): the maximum over each
+    block's cells instead, (n_blocks, n_beams), without the per-cell array."""
     error_m = machine.fields.measurement_error_m
     n_beams = kernel.beams.n
-    out = np.empty((len(centres_deg), n_beams), dtype=np.uint16)
+    if block is not None and n_blocks == len(centres_deg):
+        if (block == np.arange(n_blocks)).all():
+            block = None
     if counts is None:
+        out = np.empty((len(centres_deg), n_beams), dtype=np.uint16)
         chunk = 16384
         for s in range(0, len(centres_deg), chunk):
             out[s : s + chunk] = _to_mm(kernel.exact_cells(centres_deg[s : s + chunk]), error_m)
@@ -198,6 +225,10 @@ def cell_profiles_mm(machine, kernel, centres_deg: np.ndarray, counts) -> np.nda
         poses = np.hstack([np.full((len(rest_v), 1), a0), rest_v])
         return _to_mm(kernel.exact_cells(poses), error_m).reshape(*vshape, n_beams)
 
+    if block is None:
+        out = np.empty((len(centres_deg), n_beams), dtype=np.uint16)
+    else:
+        out = np.zeros((n_blocks, n_beams), dtype=np.uint16)
     prev = plane(edges[0][0])
     for i in range(counts[0]):
         nxt = plane(edges[0][i + 1])
@@ -208,9 +239,22 @@ def cell_profiles_mm(machine, kernel, centres_deg: np.ndarray, counts) -> np.nda
             lo[axis] = slice(0, -1)
             hi[axis] = slice(1, None)
             slab = np.maximum(slab[tuple(lo)], slab[tuple(hi)])
-        out[i * n_rest : (i + 1) * n_rest] = slab.reshape(n_rest, n_beams)
+        rows = slice(i * n_rest, (i + 1) * n_rest)
+        if block is None:
+            out[rows] = slab.reshape(n_rest, n_beams)
+        else:
+            _max_into(out, block[rows], slab.reshape(n_rest, n_beams))
         prev = nxt
     return out
+
+
+@nb.njit(cache=True)
+def _max_into(out, block, rows):
+    for c in range(rows.shape[0]):
+        b = block[c]
+        for i in range(rows.shape[1]):
+            if rows[c, i] > out[b, i]:
+                out[b, i] = rows[c, i]
 
 
 def _beams_in_use(profiles: np.ndarray) -> np.ndarray:
@@ -273,6 +317,14 @@ def block_levels(counts: tuple[int, ...]) -> list[np.ndarray]:
 def _compact(block: np.ndarray) -> np.ndarray:
     _, inv = np.unique(block, return_inverse=True)
     return inv.astype(np.int64).ravel()
+
+
+def _coarser(finest: np.ndarray, n_finest: int, block: np.ndarray) -> np.ndarray:
+    """The block (of a coarser or the same nested level) of every finest-level block:
+    (n_finest,) int64, given both levels' block of every cell."""
+    out = np.empty(n_finest, dtype=np.int64)
+    out[finest] = block
+    return out
 
 
 def _block_max(profiles: np.ndarray, block: np.ndarray, n_blocks: int) -> np.ndarray:

@@ -368,3 +368,35 @@ def test_beams_in_use_drops_the_empty_columns_in_place(shape):
     assert np.shares_memory(got, prof)
     kept = cluster._beams_in_use(view)
     assert (kept == want).all() and not np.shares_memory(kept, view)
+
+
+def test_refine_within_a_memory_budget_searches_on_blocks(small, monkeypatch):
+    """Where the cells' profiles would not fit PROFILE_BUDGET_BYTES, the search starts and
+    ends on the finest level of blocks that fits: block profiles streamed from the corner
+    planes equal the maximum of the cells' own, every block stays in one group, and the
+    search never ends above its start (k-means on the coarsest blocks)."""
+    m, cen, kern = small.machine, small.centres_deg, small.kernel
+    counts = grid_counts(m.arm, cen)
+    monkeypatch.setattr(cluster, "COARSE_BLOCKS", 8)
+    levels = block_levels(counts)
+    assert len(levels) >= 3
+    cells = cell_profiles_mm(m, kern, cen, counts)
+    for block in levels:
+        nb_ = int(block.max()) + 1
+        got = cell_profiles_mm(m, kern, cen, counts, block, nb_)
+        assert np.array_equal(got, cluster._block_max_nb(cells, block, nb_))
+    keep = levels[-2]  # the budget fits this level, not the cells
+    n_keep = int(keep.max()) + 1
+    monkeypatch.setattr(cluster, "PROFILE_BUDGET_BYTES", n_keep * 2 * kern.beams.n)
+    g = refine_groups(m, cen, 4, kern)
+    assert sorted(set(g.tolist())) == [0, 1, 2, 3]
+    assert all(len(set(g[keep == b].tolist())) == 1 for b in range(n_keep))
+    assert len(set(g.tolist())) == 4
+    w = np.ones(len(cen))
+    top = levels[0]
+    com = cluster.centre_of_mass_m(m.arm, cen)
+    start = cluster._start_groups(com, w, top, int(top.max()) + 1, 4, m.clustering.seed)[top]
+    assert objective(cells, w, g, 4) <= objective(cells, w, start, 4)
+    monkeypatch.setattr(cluster, "PROFILE_BUDGET_BYTES", 2 << 30)
+    full = refine_groups(m, cen, 4, kern)
+    assert not all(len(set(full[keep == b].tolist())) == 1 for b in range(n_keep))
