@@ -1,9 +1,9 @@
 """The one small tree of errors the core raises; the CLI maps them to exit codes.
 
-    FieldcError          base
-    ├── InputError       bad input (exit 1): carries every problem found, as Problem rows
-    ├── CoverageError    not proved / verification failed (exit 3)
-    └── DeviceError      device or connection failure (exit 4)
+FieldcError          base
+├── InputError       bad input (exit 1): carries every problem found, as Problem rows
+├── CoverageError    not proved / verification failed (exit 3)
+└── DeviceError      device or connection failure (exit 4)
 """
 
 from __future__ import annotations

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import queue
 import threading
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Generator, Iterable
 from dataclasses import dataclass
 
 from fieldc.errors import DeviceError, InputError
@@ -208,7 +208,7 @@ def run_monitor(
     return bad
 
 
-def _read_ahead(lines: Iterable[str], idle: Callable[[], None]) -> Iterator[str]:
+def _read_ahead(lines: Iterable[str], idle: Callable[[], None]) -> Generator[str, None, None]:
     """The lines, read by a helper thread; `idle()` runs every IDLE_POLL_S while none is
     there. The thread is a daemon: it may be blocked on a terminal when Ctrl-C ends it."""
     q: queue.Queue = queue.Queue(maxsize=64)
