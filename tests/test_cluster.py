@@ -130,7 +130,7 @@ def test_local_search_never_increases_the_objective(inst):
 def test_local_search_ends_where_no_single_move_helps(inst):
     prof, weights, start, k = inst
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(cluster, "STOP_GAIN", 0.0)
+        mp.setattr(cluster.search, "STOP_GAIN", 0.0)
         group, hist = local_search(prof, weights, start, k)
     best = brute_objective(prof, weights, group)
     sizes = np.bincount(group, minlength=k)
@@ -183,7 +183,7 @@ def test_block_levels_nest_and_end_with_every_cell_alone(counts):
     levels = block_levels(counts)
     n = math.prod(counts)
     assert np.array_equal(levels[-1], np.arange(n))
-    assert int(levels[0].max()) + 1 <= max(cluster.COARSE_BLOCKS, 1) or len(levels) == 1
+    assert int(levels[0].max()) + 1 <= max(cluster.blocks.COARSE_BLOCKS, 1) or len(levels) == 1
     for coarse, fine in itertools.pairwise(levels):
         assert coarse.max() < fine.max()
         # every fine block lies inside one coarse block
@@ -377,14 +377,14 @@ def test_refine_within_a_memory_budget_searches_on_blocks(small, monkeypatch):
     search never ends above its start (k-means on the coarsest blocks)."""
     m, cen, kern = small.machine, small.centres_deg, small.kernel
     counts = grid_counts(m.arm, cen)
-    monkeypatch.setattr(cluster, "COARSE_BLOCKS", 8)
+    monkeypatch.setattr(cluster.blocks, "COARSE_BLOCKS", 8)
     levels = block_levels(counts)
     assert len(levels) >= 3
     cells = cell_profiles_mm(m, kern, cen, counts)
     for block in levels:
         nb_ = int(block.max()) + 1
         got = cell_profiles_mm(m, kern, cen, counts, block, nb_)
-        assert np.array_equal(got, cluster._block_max_nb(cells, block, nb_))
+        assert np.array_equal(got, cluster.blocks._block_max_nb(cells, block, nb_))
     keep = levels[-2]  # the budget fits this level, not the cells
     n_keep = int(keep.max()) + 1
     monkeypatch.setattr(cluster, "PROFILE_BUDGET_BYTES", n_keep * 2 * kern.beams.n)

@@ -1,0 +1,140 @@
+"""Stage 5: group the lookup cells into at most `count` fields.
+
+`kmeans`: the paper's reference, k-means on each cell centre's centre of mass (eq. 2).
+
+`refine`: minimises the measure of DESIGN section 8 directly. A group's field is the
+per-beam maximum of its cells' requirements, so the objective is
+
+    J = sum over cells c of w(c) * area(field of group(c)),
+    area(F) = sum over beams of resolution/2 * F[i]^2,
+
+with w = 1 (uniform over the joint box) or the workload histogram (fieldc.workload). A
+cell's requirement is taken at its box's corners (exact, measurement error added, whole
+mm rounded up, uint16): that predicts the proved field of the build within its
+tolerance, where the centre alone under-estimates it.
+
+The search starts from k-means on blocks of neighbouring cells (at most COARSE_BLOCKS)
+and alternates two moves, first on the blocks, then on every cell:
+- single moves: an item goes to the group where J shrinks most; per group and beam the
+  maximum, its multiplicity and the next value below it make a removal's effect exact
+  and cheap. Moves are proposed in parallel and applied one by one in item order.
+- shaves: a field often rests on a few items on one beam, and moving any one of them
+  alone gains nothing; a shave moves a group's s largest items on a beam out together
+  (each to the group where it costs least), s chosen from SHAVE_DEPTH by the predicted
+  gain, and is kept only when J, recomputed exactly, went down.
+J never increases; the result depends on the seed only, not on the thread count.
+
+The per-cell profiles take n_cells x n_beams x 2 bytes (thor: 0.8 GB before the unused
+beams are dropped). Where that exceeds PROFILE_BUDGET_BYTES, the search ends at the
+finest level of blocks whose profiles fit: they are reduced from the corner planes as
+they are computed, and every block's cells share a group.
+
+Groups are numbered by their centroid of centres of mass (x, then y) so that field
+numbers are stable.
+
+Here: the dispatch and `refine`'s levels; kmeans.py (the paper's grouping, numbering),
+profiles.py (corner requirements), blocks.py (levels of blocks, starts), search.py (the
+moves and shaves).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from fieldc.cluster.blocks import (
+    _block_max,
+    _coarser,
+    _majority,
+    _start_groups,
+    block_levels,
+)
+from fieldc.cluster.kmeans import kmeans_groups, renumber
+from fieldc.cluster.profiles import _beams_in_use, cell_profiles_mm, grid_counts
+from fieldc.cluster.search import local_search, objective
+from fieldc.kinematics import centre_of_mass_m
+
+__all__ = [
+    "METHODS",
+    "block_levels",
+    "cell_profiles_mm",
+    "grid_counts",
+    "group_cells",
+    "kmeans_groups",
+    "local_search",
+    "objective",
+    "refine_groups",
+    "renumber",
+]
+
+METHODS = ("kmeans", "refine")
+PROFILE_BUDGET_BYTES = 2 << 30  # the search works on blocks whose profiles fit in this
+
+
+def group_cells(
+    machine, centres_deg: np.ndarray, count: int, kernel, advance=None, method: str | None = None
+) -> np.ndarray:
+    """The group (field) of every lookup cell by `method` (default: the machine's
+    clustering method): (n_cells,) int64, groups 0..k-1 all non-empty, k <= count. kernel
+    (fieldc.envelope.Kernel) gives exact per-pose requirements to methods that need them."""
+    step = advance if advance is not None else (lambda n=1, note="": None)
+    c = machine.clustering
+    method = c.method if method is None else method
+    if method == "kmeans":
+        group = kmeans_groups(machine.arm, centres_deg, count, c.seed)
+    elif method == "refine":
+        weights = None
+        if c.workload is not None:
+            from fieldc.workload import load_weights
+
+            weights = load_weights(c.workload, machine.arm, centres_deg)
+        group = refine_groups(machine, centres_deg, count, kernel, weights, step)
+    else:  # check.py accepts only METHODS
+        raise ValueError(f"unknown clustering method {method!r}")
+    step(1)
+    return group
+
+
+def refine_groups(
+    machine,
+    centres_deg: np.ndarray,
+    count: int,
+    kernel,
+    weights: np.ndarray | None = None,
+    advance=lambda n=1, note="": None,
+) -> np.ndarray:
+    """Groups minimising the weighted mean field area (module docstring).
+
+    centres_deg: (n_cells, n_joints) degrees, the lookup grid's centres in C order (other
+    poses are clustered on their centre requirements alone, without blocks); weights:
+    (n_cells,) > 0 or None for uniform. Returns (n_cells,) int64, groups 0..k-1 all
+    non-empty, k = min(count, n_cells)."""
+    n = len(centres_deg)
+    w = np.ones(n) if weights is None else np.asarray(weights, dtype=np.float64)
+    counts = grid_counts(machine.arm, centres_deg)
+    levels = block_levels(counts) if counts is not None else [np.arange(n)]
+    # the finest level whose profiles fit the budget is computed; coarser ones from it
+    row_bytes = 2 * kernel.beams.n
+    while len(levels) > 1 and (int(levels[-1].max()) + 1) * row_bytes > PROFILE_BUDGET_BYTES:
+        levels.pop()
+    finest = levels[-1]
+    n_finest = int(finest.max()) + 1
+    profiles_mm = _beams_in_use(
+        cell_profiles_mm(machine, kernel, centres_deg, counts, finest, n_finest)
+    )
+    advance(0, "requirements")
+    k = max(1, min(count, n))
+    com = centre_of_mass_m(machine.arm, centres_deg)
+    group = None
+    for depth, block in enumerate(levels):
+        n_blocks = int(block.max()) + 1
+        bw = np.bincount(block, weights=w, minlength=n_blocks)
+        prof = _block_max(profiles_mm, _coarser(finest, n_finest, block), n_blocks)
+        if group is None:
+            start = _start_groups(com, w, block, n_blocks, k, machine.clustering.seed)
+        else:
+            start = _majority(group, block, n_blocks, k)
+        bg, _ = local_search(prof, bw, start, k)
+        group = bg[block]
+        advance(0, f"level {depth + 1}/{len(levels)}: {n_blocks} blocks")
+    assert group is not None
+    return renumber(group, com)

@@ -1,0 +1,155 @@
+"""Per-cell (or per-block) requirement profiles for the search: the maximum over each
+cell box's corners of the exact requirement, measurement error added, whole mm rounded
+up, uint16; and the columns of the beams in use.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from fieldc.cells import cells_per_joint, joint_edges_deg
+from fieldc.machine import Arm
+
+MM_LIMIT = 65535  # profiles are uint16 millimetres
+
+
+def grid_counts(arm: Arm, centres_deg: np.ndarray) -> tuple[int, ...] | None:
+    """Cells per joint when centres_deg is the arm's lookup grid in C order, else None."""
+    counts = tuple(cells_per_joint(j.min_deg, j.max_deg, j.step_deg) for j in arm.joints)
+    if centres_deg.shape != (math.prod(counts), len(counts)):
+        return None
+    mids = [0.5 * (e[:-1] + e[1:]) for e in _edges(arm)]
+    mesh = np.meshgrid(*mids, indexing="ij")
+    grid = np.stack([m.ravel() for m in mesh], axis=1)
+    return counts if np.allclose(grid, centres_deg, rtol=0, atol=1e-9) else None
+
+
+def _edges(arm: Arm) -> list[np.ndarray]:
+    return [joint_edges_deg(j.min_deg, j.max_deg, j.step_deg) for j in arm.joints]
+
+
+def _to_mm(requirements_m: np.ndarray, error_m: float) -> np.ndarray:
+    """(n, n_beams) metres, NONE = -1 -> uint16 mm of requirement + error rounded up,
+    0 = nothing."""
+    return _to_mm_nb(requirements_m, float(error_m), MM_LIMIT)
+
+
+@nb.njit(cache=True, parallel=True)
+def _to_mm_nb(req, error_m, limit):
+    out = np.zeros(req.shape, dtype=np.uint16)
+    for c in nb.prange(req.shape[0]):
+        for i in range(req.shape[1]):
+            r = np.float64(req[c, i])
+            if r > -1.0:
+                out[c, i] = min(math.ceil((r + error_m) * 1000.0), limit)
+    return out
+
+
+def cell_profiles_mm(
+    machine,
+    kernel,
+    centres_deg: np.ndarray,
+    counts,
+    block: np.ndarray | None = None,
+    n_blocks: int = 0,
+) -> np.ndarray:
+    """Per-cell per-beam requirement: (n_cells, n_beams) uint16 mm, 0 = nothing; the
+    maximum over the cell box's corners when counts (cells per joint) is given, else the
+    exact requirement at the centre. Measurement error added, rounded up.
+
+    With block ((n_cells,) int64 in [0, n_blocks), counts given): the maximum over each
+    block's cells instead, (n_blocks, n_beams), without the per-cell array."""
+    error_m = machine.fields.measurement_error_m
+    n_beams = kernel.beams.n
+    if block is not None and n_blocks == len(centres_deg):
+        if (block == np.arange(n_blocks)).all():
+            block = None
+    if counts is None:
+        out = np.empty((len(centres_deg), n_beams), dtype=np.uint16)
+        chunk = 16384
+        for s in range(0, len(centres_deg), chunk):
+            out[s : s + chunk] = _to_mm(kernel.exact_cells(centres_deg[s : s + chunk]), error_m)
+        return out
+    # vertex planes of the first joint, two at a time; then the other joints' corners,
+    # one joint at a time (the maximum over a box's corners is separable)
+    edges = _edges(machine.arm)
+    rest = np.meshgrid(*edges[1:], indexing="ij") if len(edges) > 1 else []
+    rest_v = np.stack([m.ravel() for m in rest], axis=1) if rest else np.zeros((1, 0))
+    vshape = tuple(len(e) for e in edges[1:])
+    n_rest = math.prod(counts[1:])
+
+    def plane(a0: float) -> np.ndarray:
+        poses = np.hstack([np.full((len(rest_v), 1), a0), rest_v])
+        return _to_mm(kernel.exact_cells(poses), error_m).reshape(*vshape, n_beams)
+
+    if block is None:
+        out = np.empty((len(centres_deg), n_beams), dtype=np.uint16)
+    else:
+        out = np.zeros((n_blocks, n_beams), dtype=np.uint16)
+    prev = plane(edges[0][0])
+    for i in range(counts[0]):
+        nxt = plane(edges[0][i + 1])
+        slab = np.maximum(prev, nxt)
+        for axis in range(len(vshape)):
+            lo = [slice(None)] * slab.ndim
+            hi = [slice(None)] * slab.ndim
+            lo[axis] = slice(0, -1)
+            hi[axis] = slice(1, None)
+            slab = np.maximum(slab[tuple(lo)], slab[tuple(hi)])
+        rows = slice(i * n_rest, (i + 1) * n_rest)
+        if block is None:
+            out[rows] = slab.reshape(n_rest, n_beams)
+        else:
+            _max_into(out, block[rows], slab.reshape(n_rest, n_beams))
+        prev = nxt
+    return out
+
+
+@nb.njit(cache=True)
+def _max_into(out, block, rows):
+    for c in range(rows.shape[0]):
+        b = block[c]
+        for i in range(rows.shape[1]):
+            if rows[c, i] > out[b, i]:
+                out[b, i] = rows[c, i]
+
+
+def _beams_in_use(profiles: np.ndarray) -> np.ndarray:
+    """The columns of profiles (n, n_beams) that are not 0 for every cell: (n, n_used),
+    compacted in place in profiles' own buffer, which is then shrunk (no second copy of
+    the largest array of the build)."""
+    used = np.flatnonzero(_any_column(profiles))
+    if len(used) == profiles.shape[1]:
+        return profiles
+    n, k = profiles.shape[0], len(used)
+    if profiles.base is not None or not profiles.flags.c_contiguous:
+        return np.ascontiguousarray(profiles[:, used])
+    _compact_columns(profiles.reshape(-1), profiles.shape[1], used)
+    profiles.resize(n * k, refcheck=False)  # realloc: the tail goes back to the system
+    return profiles.reshape(n, k)
+
+
+@nb.njit(cache=True)
+def _any_column(profiles):
+    out = np.zeros(profiles.shape[1], dtype=np.bool_)
+    for c in range(profiles.shape[0]):
+        row = profiles[c]
+        for i in range(row.shape[0]):
+            if row[i] > 0:
+                out[i] = True
+    return out
+
+
+@nb.njit(cache=True)
+def _compact_columns(flat, width, used):
+    """Row c's used columns to flat[c * len(used):]: every write lands at or before what
+    is still to be read (rows in order, columns ascending), so in place is safe."""
+    k = len(used)
+    for c in range(flat.shape[0] // width):
+        src = c * width
+        dst = c * k
+        for r in range(k):
+            flat[dst + r] = flat[src + used[r]]
