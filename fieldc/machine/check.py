@@ -7,13 +7,11 @@ path and what was expected against what arrived; they raise nothing else for bad
 
 from __future__ import annotations
 
-import difflib
 import math
 import os
 import re
 import stat
 from collections.abc import Callable
-from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any
 
@@ -29,6 +27,15 @@ from fieldc.machine.model import (
     Scanner,
     Switching,
 )
+from fieldc.machine.values import (
+    NON_NEGATIVE,
+    POSITIVE,
+    Bound,
+    Reader,
+    fmt,
+    got,
+    suggest,
+)
 from fieldc.machine.yamlmarks import Marked, load_marked
 
 MAX_CELLS = 5_000_000  # lookup cells over the whole joint box
@@ -38,9 +45,6 @@ FOOTPRINTS = ("wedge", "ray")  # fields.footprint
 OUTSIDE = ("stop", "fallback")  # outside
 MAX_SEED = 2**32 - 1  # what numpy / scikit-learn accept as a seed
 GRID_TOLERANCE_DEG = 1e-6  # fov ends within this of the device's beam grid snap onto it
-NAME_PATTERN = r"[A-Za-z_][A-Za-z0-9_-]{0,63}"
-_NAME_RE = re.compile(NAME_PATTERN)
-_NAME_RULE = "letters, digits, '_' and '-', starting with a letter or '_', at most 64"
 
 TOP_KEYS = ("name", "arm", "scanner", "fields", "clustering", "switching", "outside")
 ARM_KEYS = ("base", "joints")
@@ -132,188 +136,15 @@ def _byte_line_col(data: bytes, index: int) -> tuple[int, int]:
 # ---------------------------------------------------------------- formatting
 
 
-def _fmt(x: float | Fraction, digits: int = 4) -> str:
-    """A number as a person writes it: 30, -0.5, 0.3333 (for 1/3; digits after the point)."""
-    if isinstance(x, Fraction) and x.denominator not in (1, 2, 4, 5, 8, 10, 20, 25, 50, 100):
-        return f"{float(x):.{digits}f}".rstrip("0")
-    x = float(x)
-    if x.is_integer() and abs(x) < 1e15:
-        return str(int(x))
-    return repr(x)
-
-
-def _got(node: Marked) -> str:
-    v = node.value
-    if isinstance(v, dict):
-        return "a mapping" if v else "an empty mapping"
-    if isinstance(v, list):
-        return f"a list of {len(v)}" if v else "an empty list"
-    if v is None:
-        return node.text or "nothing"
-    if isinstance(v, str):
-        shown = v if len(v) <= 40 else v[:37] + "..."
-        return repr(shown)
-    return node.text or str(v)
-
-
-def _one_of(options: tuple[str, ...] | list[str]) -> str:
-    quoted = [f"'{o}'" for o in options]
-    if len(quoted) == 1:
-        return quoted[0]
-    return ", ".join(quoted[:-1]) + " or " + quoted[-1]
-
-
-def _suggest(word: str, options: tuple[str, ...] | list[str]) -> str:
-    close = difflib.get_close_matches(word, list(options), n=1, cutoff=0.6)
-    return f"; did you mean '{close[0]}'?" if close else ""
-
-
-def _is_number(v: Any) -> bool:
-    return isinstance(v, int | float) and not isinstance(v, bool)
-
-
-@dataclass(frozen=True)
-class _Bound:
-    """A constraint on a number: (operator, limit) pairs, all must hold."""
-
-    ge: float | None = None
-    gt: float | None = None
-    le: float | None = None
-
-    def text(self) -> str:
-        if self.ge is not None and self.le is not None:
-            return f" from {_fmt(self.ge)} to {_fmt(self.le)}"
-        parts = []
-        if self.gt is not None:
-            parts.append(f"> {_fmt(self.gt)}")
-        if self.ge is not None:
-            parts.append(f">= {_fmt(self.ge)}")
-        if self.le is not None:
-            parts.append(f"<= {_fmt(self.le)}")
-        return (" " + " and ".join(parts)) if parts else ""
-
-    def holds(self, x: float) -> bool:
-        return (
-            (self.ge is None or x >= self.ge)
-            and (self.gt is None or x > self.gt)
-            and (self.le is None or x <= self.le)
-        )
-
-
-POSITIVE = _Bound(gt=0.0)
-NON_NEGATIVE = _Bound(ge=0.0)
-ANY = _Bound()
-
-
 # ---------------------------------------------------------------- the checker
 
 
-class _Checker:
+class _Checker(Reader):
     """Walks a Marked tree, collecting problems; each check returns clean data or None."""
 
     def __init__(self, path: str, folder: str):
-        self.path = path
-        self.folder = folder
-        self.problems: list[Problem] = []
-
-    def add(self, node: Marked, key: str, message: str) -> None:
-        self.problems.append(Problem(self.path, node.line, node.col, key, message))
-
-    # -- generic values
-
-    def mapping(
-        self,
-        node: Marked,
-        key: str,
-        allowed: tuple[str, ...],
-        required: tuple[str, ...] = (),
-        optional_section: bool = False,
-    ) -> dict[str, Marked] | None:
-        if node.bad:
-            return None
-        if node.value is None and optional_section:
-            return {}  # "switching:" with every key commented out: all defaults
-        if not node.is_mapping:
-            self.add(node, key, f"expected a mapping of {', '.join(allowed)}, got {_got(node)}")
-            return None
-        values: dict[str, Marked] = node.value
-        for name, key_node in node.keys.items():
-            if name not in allowed:
-                hint = _suggest(name, allowed) or f"; expected one of {', '.join(allowed)}"
-                self.add(key_node, _join(key, name), f"unknown key{hint}")
-        for name in required:
-            if name not in values:
-                self.add(node, _join(key, name), "required key is missing")
-        return {k: v for k, v in values.items() if k in allowed}
-
-    def number(self, node: Marked, key: str, bound: _Bound = ANY) -> float | None:
-        if node.bad:
-            return None
-        v = node.value
-        if not _is_number(v):
-            self.add(node, key, f"expected a number{bound.text()}, got {_got(node)}{_hint(v)}")
-            return None
-        if not math.isfinite(v):
-            self.add(node, key, f"expected a finite number{bound.text()}, got {node.text}")
-            return None
-        if not bound.holds(v):
-            self.add(node, key, f"expected a number{bound.text()}, got {node.text}")
-            return None
-        return float(v)
-
-    def integer(self, node: Marked, key: str, bound: _Bound) -> int | None:
-        if node.bad:
-            return None
-        v = node.value
-        if not isinstance(v, int) or isinstance(v, bool) or not bound.holds(v):
-            self.add(node, key, f"expected an integer{bound.text()}, got {_got(node)}{_hint(v)}")
-            return None
-        return v
-
-    def boolean(self, node: Marked, key: str) -> bool | None:
-        if node.bad:
-            return None
-        if not isinstance(node.value, bool):
-            self.add(node, key, f"expected true or false, got {_got(node)}")
-            return None
-        return node.value
-
-    def choice(
-        self, node: Marked, key: str, options: tuple[str, ...], whose: str = ""
-    ) -> str | None:
-        if node.bad:
-            return None
-        v = node.value
-        if not isinstance(v, str) or v not in options:
-            hint = _suggest(v, options) if isinstance(v, str) else ""
-            self.add(node, key, f"expected {_one_of(options)}{whose}, got {_got(node)}{hint}")
-            return None
-        return v
-
-    def numbers(self, node: Marked, key: str, n: int, what: str) -> list[float] | None:
-        """A list of exactly n finite numbers, e.g. what='[x, y]'."""
-        if node.bad:
-            return None
-        if not node.is_sequence or len(node.value) != n:
-            self.add(node, key, f"expected {what} ({n} numbers), got {_got(node)}")
-            return None
-        out = [self.number(item, f"{key}[{i}]") for i, item in enumerate(node.value)]
-        return None if any(x is None for x in out) else out  # type: ignore[return-value]
-
-    def identifier(self, node: Marked, key: str, what: str) -> str | None:
-        if node.bad:
-            return None
-        v = node.value
-        if not isinstance(v, str) or not _NAME_RE.fullmatch(v):
-            scalar = not isinstance(v, str | list | dict | type(None))
-            quote = " (quote it to make it text)" if scalar else ""
-            self.add(
-                node,
-                key,
-                f"expected {what} ({_NAME_RULE} characters), got {_got(node)}{quote}",
-            )
-            return None
-        return v
+        super().__init__(path)
+        self.folder = folder  # relative paths in the file (clustering.workload) start here
 
     # -- the sections
 
@@ -383,7 +214,7 @@ class _Checker:
         if node.bad:
             return None
         if not node.is_sequence or not node.value:
-            self.add(node, "arm.joints", f"expected a non-empty list of joints, got {_got(node)}")
+            self.add(node, "arm.joints", f"expected a non-empty list of joints, got {got(node)}")
             return None
         joints = [self.joint(item, f"arm.joints[{i}]") for i, item in enumerate(node.value)]
         seen: dict[str, int] = {}
@@ -427,7 +258,7 @@ class _Checker:
         name = self._opt(m, "name", lambda n: self.identifier(n, f"{key}.name", "a joint name"))
         rng = self._opt(m, "range", lambda n: self.numbers(n, f"{key}.range", 2, "[min, max]"))
         if rng is not None and rng[0] > rng[1]:
-            self.add(m["range"], f"{key}.range", f"min {_fmt(rng[0])} is above max {_fmt(rng[1])}")
+            self.add(m["range"], f"{key}.range", f"min {fmt(rng[0])} is above max {fmt(rng[1])}")
             rng = None
         step = self._opt(m, "step", lambda n: self.number(n, f"{key}.step", POSITIVE))
         if step is not None and rng is not None and rng[0] < rng[1] and step > rng[1] - rng[0]:
@@ -435,8 +266,8 @@ class _Checker:
             self.add(
                 m["step"],
                 f"{key}.step",
-                f"expected a step <= {_fmt(width)} (the width of range "
-                f"[{_fmt(rng[0])}, {_fmt(rng[1])}]), got {_fmt(step)}",
+                f"expected a step <= {fmt(width)} (the width of range "
+                f"[{fmt(rng[0])}, {fmt(rng[1])}]), got {fmt(step)}",
             )
             step = None
         speed = self._opt(m, "max_speed", lambda n: self.number(n, f"{key}.max_speed", POSITIVE))
@@ -488,7 +319,7 @@ class _Checker:
             return None
         if not node.is_sequence or len(node.value) < 3:
             self.add(
-                node, key, f"expected a polygon: a list of >= 3 points [x, y], got {_got(node)}"
+                node, key, f"expected a polygon: a list of >= 3 points [x, y], got {got(node)}"
             )
             return None
         points = [self.numbers(p, f"{key}[{i}]", 2, "[x, y]") for i, p in enumerate(node.value)]
@@ -553,11 +384,11 @@ class _Checker:
             return None
         v = node.value
         if not isinstance(v, str) or v not in MODELS:
-            hint = _suggest(v, list(MODELS)) if isinstance(v, str) else ""
+            hint = suggest(v, list(MODELS)) if isinstance(v, str) else ""
             self.add(
                 node,
                 "scanner.model",
-                f"expected a known scanner model ({', '.join(MODELS)}), got {_got(node)}{hint}",
+                f"expected a known scanner model ({', '.join(MODELS)}), got {got(node)}{hint}",
             )
             return None
         return MODELS[v]
@@ -568,7 +399,7 @@ class _Checker:
             return None
         exact = model.match_resolution(value)
         if exact is None:
-            offered = ", ".join(_fmt(r) for r in model.resolutions_deg)
+            offered = ", ".join(fmt(r) for r in model.resolutions_deg)
             self.add(
                 node,
                 "scanner.resolution",
@@ -590,12 +421,12 @@ class _Checker:
             self.add(
                 node,
                 key,
-                f"expected angles within the {model.name}'s {_fmt(lo)} .. {_fmt(hi)} deg, "
-                f"got [{_fmt(start)}, {_fmt(end)}]",
+                f"expected angles within the {model.name}'s {fmt(lo)} .. {fmt(hi)} deg, "
+                f"got [{fmt(start)}, {fmt(end)}]",
             )
             return None
         if not start < end:
-            self.add(node, key, f"start {_fmt(start)} must be below end {_fmt(end)}")
+            self.add(node, key, f"start {fmt(start)} must be below end {fmt(end)}")
             return None
         if resolution is None:
             return None
@@ -609,8 +440,8 @@ class _Checker:
                     node.value[i],
                     f"{key}[{i}]",
                     f"expected an angle on the {model.name}'s beam grid "
-                    f"({_fmt(lo)} + k * {_fmt(resolution)} deg), got {node.value[i].text}; "
-                    f"nearest: {_fmt(below, 6)} or {_fmt(below + resolution, 6)}",
+                    f"({fmt(lo)} + k * {fmt(resolution)} deg), got {node.value[i].text}; "
+                    f"nearest: {fmt(below, 6)} or {fmt(below + resolution, 6)}",
                 )
                 return None
             snapped.append(float(Fraction(lo) + k * resolution))
@@ -628,7 +459,7 @@ class _Checker:
             return None
         count: int | None = 10 if limit is None else min(10, limit)
         if "count" in m:
-            count = self.integer(m["count"], "fields.count", _Bound(ge=1))
+            count = self.integer(m["count"], "fields.count", Bound(ge=1))
             if count is not None and limit is not None and scanner is not None and count > limit:
                 self.add(
                     m["count"],
@@ -658,7 +489,7 @@ class _Checker:
         )
 
     def _number_or(
-        self, m: dict[str, Marked], name: str, key: str, bound: _Bound, default: float
+        self, m: dict[str, Marked], name: str, key: str, bound: Bound, default: float
     ) -> float | None:
         return self.number(m[name], key, bound) if name in m else default
 
@@ -675,7 +506,7 @@ class _Checker:
             method = self.choice(m["method"], "clustering.method", METHODS)
         seed: int | None = 0
         if "seed" in m:
-            seed = self.integer(m["seed"], "clustering.seed", _Bound(ge=0, le=MAX_SEED))
+            seed = self.integer(m["seed"], "clustering.seed", Bound(ge=0, le=MAX_SEED))
         workload: str | None = None
         if "workload" in m:
             workload = self.workload(m["workload"])
@@ -689,7 +520,7 @@ class _Checker:
             return None
         v = node.value
         if not isinstance(v, str) or not v:
-            self.add(node, key, f"expected the path of a CSV file, got {_got(node)}")
+            self.add(node, key, f"expected the path of a CSV file, got {got(node)}")
             return None
         resolved = v if os.path.isabs(v) else os.path.join(self.folder, v)
         if not os.path.isfile(resolved):
@@ -725,24 +556,9 @@ class _Checker:
             self.add(
                 item,
                 f"arm.joints[{i}].max_speed",
-                f"required: switching.latency is {_fmt(latency_s)} s, so joint {called} needs "
+                f"required: switching.latency is {fmt(latency_s)} s, so joint {called} needs "
                 "max_speed (deg/s) to widen its cells by max_speed * latency",
             )
-
-
-def _join(key: str, name: str) -> str:
-    return f"{key}.{name}" if key else name
-
-
-def _hint(v: Any) -> str:
-    """Why a value that looks like a number is not one."""
-    if isinstance(v, str):
-        try:
-            float(v)
-        except ValueError:
-            return ""
-        return " (text, not a number: remove the quotes)"
-    return ""
 
 
 def _model_of(top: dict[str, Marked]) -> ScannerModel | None:
@@ -774,7 +590,7 @@ def _polygon_problem(points: list[tuple[float, float]]) -> str:
     if not ring.is_simple or not polygon.is_valid:
         reason = shapely.is_valid_reason(polygon)
         where = re.search(r"\[([-0-9.e+]+) ([-0-9.e+]+)\]", reason)
-        at = f" at ({_fmt(float(where[1]))}, {_fmt(float(where[2]))})" if where else ""
+        at = f" at ({fmt(float(where[1]))}, {fmt(float(where[2]))})" if where else ""
         return f"expected a simple polygon, got edges that cross or touch{at}"
     if not polygon.area > 0:  # pragma: no cover (a valid polygon has area)
         return "expected a polygon with area, got none"
