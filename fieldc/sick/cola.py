@@ -47,6 +47,15 @@ class FrameError(ValueError):
     """Bytes that are not a valid frame of the expected dialect."""
 
 
+class StrayBytesError(FrameError):
+    """`count` bytes before the next frame's start that are not a frame of either dialect
+    (as the tail of a frame cut off when a serial port was opened mid-stream)."""
+
+    def __init__(self, message: str, count: int):
+        super().__init__(message)
+        self.count = count
+
+
 @dataclass(frozen=True)
 class Telegram:
     """One CoLa telegram. `body` holds the arguments already encoded for `dialect`
@@ -203,10 +212,11 @@ class FrameSplitter:
                 keep += 1
             junk = junk[: len(junk) - keep]
         del buf[: len(junk)]
-        hint = ""
+        message = f"bytes outside a CoLa-B frame: {junk[:24]!r}"
         if _looks_like_cola_a(junk):
             hint = " (this looks like a CoLa-A answer: the port speaks CoLa-A, try --dialect a)"
-        raise FrameError(f"bytes outside a CoLa-B frame: {junk[:24]!r}{hint}")
+            raise FrameError(message + hint)
+        raise StrayBytesError(message, len(junk))
 
     def _take_a(self) -> bytes | None:
         buf = self._buf
@@ -216,7 +226,7 @@ class FrameSplitter:
             end = buf.find(bytes([STX]))
             junk = bytes(buf) if end < 0 else bytes(buf[:end])
             del buf[: len(junk)]
-            raise FrameError(f"bytes outside a CoLa-A frame: {junk[:24]!r}")
+            raise StrayBytesError(f"bytes outside a CoLa-A frame: {junk[:24]!r}", len(junk))
         if len(buf) >= 2 and buf[1] == STX:
             buf.clear()
             raise FrameError(

@@ -4,6 +4,8 @@ anything else `serial.serial_for_url` takes (socket://HOST:2112).
 A request writes one frame and reads frames until its answer: the 8-byte CoLa-B header,
 then exactly length + 1 bytes, under one overall deadline. Answers to other requests (late
 answers after a timeout on a serial line, which a reopen does not cut off) are skipped.
+So are stray bytes before the first frame of a connection (a serial port opened while the
+device was sending starts in the middle of a frame); after that frame they are a fault.
 
 Events: `subscribe(name)` sends `sEN name 1` (`sEN name 0` with on=False) and expects
 `sEA name 1|0`. Every `sSN` frame read, whether while waiting for an answer, in `poll()`
@@ -25,8 +27,16 @@ from dataclasses import dataclass
 from typing import Any
 
 from fieldc.errors import DeviceError
-from fieldc.sick.cola import DIALECT_NAMES, FrameError, FrameSplitter, Telegram, parse_payload
+from fieldc.sick.cola import (
+    DIALECT_NAMES,
+    FrameError,
+    FrameSplitter,
+    StrayBytesError,
+    Telegram,
+    parse_payload,
+)
 
+MAX_STRAY_BYTES = 65536  # skipped before the first frame of a connection, at most
 DEFAULT_TIMEOUT_S = 30.0  # the device can be silent for up to 30 s after some changes
 ANSWERS = ("sRA", "sWA", "sAN", "sEA")  # answer telegrams (events are sSN)
 READ_CHUNK = 65536  # what one read without waiting takes at most
@@ -84,6 +94,7 @@ class Transport:
         self._ser: Any = None  # a pyserial port once open
         self._splitter = FrameSplitter(settings.dialect)
         self._answered = False  # has anything answered on this connection yet?
+        self._stray = 0  # bytes skipped before the first frame of this connection
         self._events: dict[str, Event] = {}  # the latest event per name
         self.event_seq = 0  # events read so far (the seq of the latest)
 
@@ -115,6 +126,7 @@ class Transport:
             raise LinkError(f"cannot open {s.url}: {exc}") from None
         self._splitter = FrameSplitter(s.dialect)
         self._answered = False
+        self._stray = 0
         self._events.clear()  # a fresh connection: no subscription, no events yet
         try:
             self._ser.reset_input_buffer()  # whatever a previous connection left unread
@@ -229,7 +241,7 @@ class Transport:
         """The next complete telegram in the buffer, or None; an event also goes into the
         cache. `what` completes the messages: "to sRN field000", "while reading events"."""
         try:
-            payload = self._splitter.take()
+            payload = self._take_payload()
             if payload is None:
                 return None
             telegram = parse_payload(payload, self.settings.dialect)
@@ -241,6 +253,19 @@ class Transport:
             self.event_seq += 1
             self._events[telegram.name] = Event(telegram, self.event_seq)
         return telegram
+
+    def _take_payload(self) -> bytes | None:
+        """The splitter's next payload. Before the first frame of a connection, stray bytes
+        are skipped (up to MAX_STRAY_BYTES): a serial line has no connection to open, so a
+        port opened while the device was sending (events a previous session subscribed
+        to) can start in the middle of a frame. After that they are a fault."""
+        while True:
+            try:
+                return self._splitter.take()
+            except StrayBytesError as exc:
+                if self._answered or self._stray + exc.count > MAX_STRAY_BYTES:
+                    raise
+                self._stray += exc.count
 
     def _read_available(self, what: str) -> bytes:
         """Whatever bytes have arrived, without waiting (b"" if none), into the splitter."""
