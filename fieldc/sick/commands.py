@@ -144,6 +144,15 @@ def _listen(value: str) -> tuple[str, int]:
     help="Inject a fault (repeatable): drop-after=N, corrupt=N, delay=N:SECONDS, "
     "wrong-dialect, deny-write=fieldNNN. N counts received frames from 1.",
 )
+@click.option(
+    "--event-interval",
+    "event_interval_s",
+    type=click.FloatRange(min=0.01, max=60.0),
+    default=0.2,
+    show_default=True,
+    metavar="SECONDS",
+    help="A subscriber (sEN LFErec 1) gets a record this often, and at every change.",
+)
 def emulate(
     listen: str | None,
     use_pty: bool,
@@ -152,6 +161,7 @@ def emulate(
     password: str,
     dialect: str,
     faults: tuple[str, ...],
+    event_interval_s: float,
 ) -> None:
     """Run a scanner emulator in the foreground (Ctrl-C stops it).
 
@@ -172,7 +182,13 @@ def emulate(
     scanner = EmulatedScanner(
         MODELS[model], Path(state_file) if state_file else None, password, deny_write=deny
     )
-    emu = Emulator(scanner, dialect, fault_cfg, log=lambda m: _say(f"emulate: {m}"))
+    emu = Emulator(
+        scanner,
+        dialect,
+        fault_cfg,
+        log=lambda m: _say(f"emulate: {m}"),
+        event_interval_s=event_interval_s,
+    )
     signal.signal(signal.SIGTERM, lambda *_: emu.interrupt())  # before the URLs are out
     try:
         if listen is not None or not use_pty:

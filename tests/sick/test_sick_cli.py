@@ -245,3 +245,27 @@ def test_emulate_stops_on_sigterm(tmp_path):
     proc, (url,) = _start_emulate(["--listen", "127.0.0.1:0"])
     code, err = _stop(proc, signal.SIGTERM)
     assert code == 0 and "emulator stopped" in err
+
+
+def test_emulate_passes_the_event_interval_on(monkeypatch):
+    """--event-interval reaches the emulator; out-of-range values are usage errors."""
+    import fieldc.sick.emulator as emulator
+
+    seen = {}
+
+    class Probe(emulator.Emulator):
+        def __init__(self, *args, **kwargs):
+            seen.update(kwargs)
+            super().__init__(*args, **kwargs)
+
+        def wait(self):
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(emulator, "Emulator", Probe)
+    result = CliRunner().invoke(
+        main, ["emulate", "--listen", "127.0.0.1:0", "--event-interval", "0.05"]
+    )
+    assert result.exit_code == 0, result.output
+    assert seen["event_interval_s"] == 0.05
+    bad = CliRunner().invoke(main, ["emulate", "--event-interval", "0"])
+    assert bad.exit_code == 2 and "--event-interval" in bad.output
