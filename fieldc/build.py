@@ -94,7 +94,7 @@ def cluster(state: State, progress: Progress) -> State:
     m = state.machine
     count = m.fields.count - (1 if m.outside == "fallback" else 0)
     how = clustering_method(m, state.method)
-    with progress.stage("cluster") as advance:
+    with progress.stage("cluster", total=1.0) as advance:
         group = group_cells(m, state.grid.centres_deg, count, state.kernel, advance, how)
     return dataclasses.replace(state, group=group, n_groups=int(group.max()) + 1)
 

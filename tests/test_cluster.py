@@ -400,3 +400,16 @@ def test_refine_within_a_memory_budget_searches_on_blocks(small, monkeypatch):
     monkeypatch.setattr(cluster, "PROFILE_BUDGET_BYTES", 2 << 30)
     full = refine_groups(m, cen, 4, kern)
     assert not all(len(set(full[keep == b].tolist())) == 1 for b in range(n_keep))
+
+
+def test_refine_reports_its_progress_as_shares_of_one(small):
+    shares, notes = [], []
+
+    def advance(n=1.0, note=""):
+        shares.append(n)
+        notes.append(note)
+
+    group_cells(small.machine, small.centres_deg, 4, small.kernel, advance)
+    assert sum(shares) == pytest.approx(1.0) and min(shares) > 0
+    assert any(n.startswith("corner requirements") for n in notes)
+    assert notes[-1].startswith("search, level")

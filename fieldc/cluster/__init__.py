@@ -75,7 +75,8 @@ def group_cells(
 ) -> np.ndarray:
     """The group (field) of every lookup cell by `method` (default: the machine's
     clustering method): (n_cells,) int64, groups 0..k-1 all non-empty, k <= count. kernel
-    (fieldc.envelope.Kernel) gives exact per-pose requirements to methods that need them."""
+    (fieldc.envelope.Kernel) gives exact per-pose requirements to methods that need them.
+    advance(n, note) receives the progress, 1 in all."""
     step = advance if advance is not None else (lambda n=1, note="": None)
     c = machine.clustering
     method = c.method if method is None else method
@@ -87,7 +88,7 @@ def group_cells(
             from fieldc.workload import load_weights
 
             weights = load_weights(c.workload, machine.arm, centres_deg)
-        group = refine_groups(machine, centres_deg, count, kernel, weights, step)
+        return refine_groups(machine, centres_deg, count, kernel, weights, step)
     else:  # check.py accepts only METHODS
         raise ValueError(f"unknown clustering method {method!r}")
     step(1)
@@ -107,7 +108,7 @@ def refine_groups(
     centres_deg: (n_cells, n_joints) degrees, the lookup grid's centres in C order (other
     poses are clustered on their centre requirements alone, without blocks); weights:
     (n_cells,) > 0 or None for uniform. Returns (n_cells,) int64, groups 0..k-1 all
-    non-empty, k = min(count, n_cells)."""
+    non-empty, k = min(count, n_cells). advance(n, note) receives the progress, 1 in all."""
     n = len(centres_deg)
     w = np.ones(n) if weights is None else np.asarray(weights, dtype=np.float64)
     counts = grid_counts(machine.arm, centres_deg)
@@ -118,10 +119,18 @@ def refine_groups(
         levels.pop()
     finest = levels[-1]
     n_finest = int(finest.max()) + 1
+    # progress: half for the requirements, half for the levels of the search
     profiles_mm = _beams_in_use(
-        cell_profiles_mm(machine, kernel, centres_deg, counts, finest, n_finest)
+        cell_profiles_mm(
+            machine,
+            kernel,
+            centres_deg,
+            counts,
+            finest,
+            n_finest,
+            lambda share, note: advance(share / 2, note),
+        )
     )
-    advance(0, "requirements")
     k = max(1, min(count, n))
     com = centre_of_mass_m(machine.arm, centres_deg)
     group = None
@@ -135,6 +144,6 @@ def refine_groups(
             start = _majority(group, block, n_blocks, k)
         bg, _ = local_search(prof, bw, start, k)
         group = bg[block]
-        advance(0, f"level {depth + 1}/{len(levels)}: {n_blocks} blocks")
+        advance(0.5 / len(levels), f"search, level {depth + 1}/{len(levels)}: {n_blocks} blocks")
     assert group is not None
     return renumber(group, com)

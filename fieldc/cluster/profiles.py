@@ -55,13 +55,16 @@ def cell_profiles_mm(
     counts,
     block: np.ndarray | None = None,
     n_blocks: int = 0,
+    advance=None,
 ) -> np.ndarray:
     """Per-cell per-beam requirement: (n_cells, n_beams) uint16 mm, 0 = nothing; the
     maximum over the cell box's corners when counts (cells per joint) is given, else the
     exact requirement at the centre. Measurement error added, rounded up.
 
     With block ((n_cells,) int64 in [0, n_blocks), counts given): the maximum over each
-    block's cells instead, (n_blocks, n_beams), without the per-cell array."""
+    block's cells instead, (n_blocks, n_beams), without the per-cell array. advance(share,
+    note), if given, receives the progress, 1 in all."""
+    step = advance if advance is not None else (lambda share, note: None)
     error_m = machine.fields.measurement_error_m
     n_beams = kernel.beams.n
     if block is not None and n_blocks == len(centres_deg):
@@ -72,6 +75,7 @@ def cell_profiles_mm(
         chunk = 16384
         for s in range(0, len(centres_deg), chunk):
             out[s : s + chunk] = _to_mm(kernel.exact_cells(centres_deg[s : s + chunk]), error_m)
+            step(min(chunk, len(centres_deg) - s) / len(centres_deg), "requirements")
         return out
     # vertex planes of the first joint, two at a time; then the other joints' corners,
     # one joint at a time (the maximum over a box's corners is separable)
@@ -105,6 +109,7 @@ def cell_profiles_mm(
         else:
             _max_into(out, block[rows], slab.reshape(n_rest, n_beams))
         prev = nxt
+        step(1 / counts[0], f"corner requirements {i + 1}/{counts[0]}")
     return out
 
 
