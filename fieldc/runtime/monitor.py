@@ -93,13 +93,14 @@ class ScannerLink:
         """`sEN LFErec 1`: from now on the scanner sends its records."""
         from fieldc.sick.transport import RefusedError
 
+        self.subscribed = True  # from the request on: a Ctrl-C during it still unsubscribes
         try:
             self.transport.subscribe(EVENT)
         except RefusedError as exc:
+            self.subscribed = False
             raise DeviceError(
                 f"{exc}: the scanner does not report field results as {EVENT} events"
             ) from None
-        self.subscribed = True
 
     def unsubscribe(self) -> None:
         """`sEN LFErec 0`, if subscribed on a connection that is still up (a failed one
@@ -187,9 +188,10 @@ def run_monitor(
     the input ends; unsubscribe on the way out (also on Ctrl-C or an error). Returns how
     many lines were no pose. DeviceError ends it (the link failed)."""
     bad = 0
-    link.subscribe()
-    poses = _read_ahead(lines, link.idle)
+    poses = None
     try:
+        link.subscribe()
+        poses = _read_ahead(lines, link.idle)
         for line_no, line in enumerate(poses, 1):
             text = line.split("#", 1)[0].strip()
             if not text:
@@ -198,7 +200,8 @@ def run_monitor(
             bad += record["state"] == "error"
             emit(record)
     except BaseException:
-        poses.close()
+        if poses is not None:
+            poses.close()
         try:
             link.unsubscribe()
         except DeviceError:

@@ -412,3 +412,26 @@ def test_ctrl_c_unsubscribes_and_exits_130(small_folder):
     assert proc.returncode == 130
     assert err.decode().splitlines() == ["fieldc: interrupted"]
     assert requests == [("sEN", "LFErec", b"\x01"), ("sEN", "LFErec", b"\x00")]
+
+
+def test_ctrl_c_while_subscribing_still_unsubscribes(small_folder):
+    """Interrupted in the middle of `sEN LFErec 1` (the scanner may have taken it), the
+    monitor still sends `sEN LFErec 0` before it ends."""
+    from fieldc.sick.transport import PortSettings
+
+    class Interrupted:
+        settings = PortSettings(url="/dev/ttyFAKE", timeout_s=1.0)
+        is_open = True
+
+        def __init__(self):
+            self.sent: list[bool] = []
+
+        def subscribe(self, name, on=True, timeout_s=None):
+            self.sent.append(on)
+            if on:
+                raise KeyboardInterrupt
+
+    transport = Interrupted()
+    with pytest.raises(KeyboardInterrupt):
+        run_monitor(load(small_folder), iter(["0 -60 0\n"]), ScannerLink(transport), print)
+    assert transport.sent == [True, False]
