@@ -83,17 +83,12 @@ def geometry(state: State, progress: Progress) -> State:
     return dataclasses.replace(state, kernel=kernel)
 
 
-def clustering_method(machine: Machine, method: str) -> str:
-    """The clustering a build uses: the machine's, or k-means for the paper's method."""
-    return "kmeans" if method == "paper" else machine.clustering.method
-
-
 def cluster(state: State, progress: Progress) -> State:
-    from fieldc.cluster import group_cells
+    from fieldc.cluster import group_cells, method_of
 
     m = state.machine
     count = m.fields.count - (1 if m.outside == "fallback" else 0)
-    how = clustering_method(m, state.method)
+    how = method_of(m, state.method)
     with progress.stage("cluster", total=1.0) as advance:
         group = group_cells(m, state.grid.centres_deg, count, state.kernel, advance, how)
     return dataclasses.replace(state, group=group, n_groups=int(group.max()) + 1)

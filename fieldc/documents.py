@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from fieldc import __version__
+from fieldc.cluster import method_of
 from fieldc.emit import dumps, sha256
 from fieldc.fields import sector_area_m2
 
@@ -117,7 +118,7 @@ def certificate_doc(state, hashes: dict[str, str]) -> dict:
             "latency_s": float(m.switching.latency_s),
             "max_speed_deg_s": [j.max_speed_deg_s for j in m.arm.joints],
             "outside": m.outside,
-            "clustering": "kmeans" if paper else m.clustering.method,
+            "clustering": method_of(m, state.method),
             "seed": int(m.clustering.seed),
         },
         "tolerance_reached_m": None if refined is None else round(refined.tolerance_reached_m, 6),

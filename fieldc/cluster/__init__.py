@@ -61,6 +61,7 @@ __all__ = [
     "group_cells",
     "kmeans_groups",
     "local_search",
+    "method_of",
     "objective",
     "refine_groups",
     "renumber",
@@ -68,6 +69,12 @@ __all__ = [
 
 METHODS = ("kmeans", "refine")
 PROFILE_BUDGET_BYTES = 2 << 30  # the search works on blocks whose profiles fit in this
+
+
+def method_of(machine, build_method: str) -> str:
+    """The clustering a build uses: the machine's, or k-means for `--method paper` (the
+    paper's grouping, eq. 2)."""
+    return "kmeans" if build_method == "paper" else machine.clustering.method
 
 
 def group_cells(
