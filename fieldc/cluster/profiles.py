@@ -125,7 +125,8 @@ def _max_into(out, block, rows):
 def _beams_in_use(profiles: np.ndarray) -> np.ndarray:
     """The columns of profiles (n, n_beams) that are not 0 for every cell: (n, n_used),
     compacted in place in profiles' own buffer, which is then shrunk (no second copy of
-    the largest array of the build)."""
+    the largest array of the build). Consumes profiles: the caller must hold no other
+    view of it (the shrink does not check; an array that is itself a view is copied)."""
     used = np.flatnonzero(_any_column(profiles))
     if len(used) == profiles.shape[1]:
         return profiles
