@@ -1,11 +1,10 @@
 """The monitor: joint angles in (one pose per line), for each pose whether the field the
 lookup selects is free or infringed out (JSON lines), read from the scanner's LFErec.
 
-LFErec (sick-protocol.md; layout as SICK's open-source driver parses it and as recorded
-from a TiM781S): u16 field count, then per field u16 version, u8 field number (1-based),
-u32 system counter, f32 distance scale, f32 distance offset, u32 angle scale, i32 angle
-offset, u8 result (0 invalid, 1 free, 2 infringed), 3 x u16 (unknown), u16 time state and,
-when it is 1, a time stamp (u16 year, 5 x u8 month..second, u32 microseconds).
+LFErec records are read by fieldc.sick.lferec (every layout recorded from LMS511 and
+TiM781S scanners). A result other than 0 invalid, 1 free, 2 infringed is `unknown`, never
+free; a record with no field, or one that cannot be read (its frame's hex in the message),
+ends the monitor with a DeviceError (exit 4).
 
 The link subscribes to the event at the start (`sEN LFErec 1` -> `sEA LFErec 1`) over
 fieldc.sick's transport, which keeps the latest `sSN LFErec` record as the scanner sends
@@ -29,55 +28,18 @@ from dataclasses import dataclass
 from fieldc.errors import DeviceError, InputError
 from fieldc.runtime.lookup import Runtime, parse_angles
 
-RESULT_NAMES = {0: "invalid", 1: "free", 2: "infringed"}
 EVENT = "LFErec"
 IDLE_POLL_S = 0.1  # while no pose arrives, take in the scanner's events this often
 UNSUBSCRIBE_TIMEOUT_S = 2.0  # at most, on the way out
 
 
-@dataclass(frozen=True)
-class FieldResult:
-    number: int  # LFErec field number, 1-based
-    result: int  # 0 invalid, 1 free, 2 infringed
-
-
 def decode_lferec(body: bytes, dialect: str = "b") -> dict[int, int]:
     """The results of an LFErec record's body (after `sSN LFErec ` / `sRA LFErec `):
-    field number -> result. Raises DeviceError when it is not an LFErec record."""
-    from fieldc.sick.values import DecodeError
+    field number -> result value. Raises DeviceError when it cannot be read (with the
+    frame's hex) or holds no field (naming the cause)."""
+    from fieldc.sick.lferec import read_record
 
-    for always_timestamp in (False, True):
-        try:
-            return {f.number: f.result for f in _read_lferec(body, dialect, always_timestamp)}
-        except DecodeError as exc:
-            error = exc
-    raise DeviceError(f"the scanner's LFErec record cannot be read: {error}")
-
-
-def _read_lferec(body: bytes, dialect: str, always_timestamp: bool) -> list[FieldResult]:
-    from fieldc.sick.values import reader
-
-    r = reader(dialect, body)
-    out = []
-    for _ in range(r.int("u16")):
-        r.int("u16")  # version
-        number = r.int("u8")
-        r.int("u32")  # system counter
-        r.f32()  # distance scale
-        r.f32()  # distance offset
-        r.int("u32")  # angle scale
-        r.int("i32")  # angle offset
-        result = r.int("u8")
-        for _ in range(3):
-            r.int("u16")
-        if r.int("u16") or always_timestamp:  # time state 1: a time stamp follows
-            r.int("u16")
-            for _ in range(5):
-                r.int("u8")
-            r.int("u32")
-        out.append(FieldResult(number, result))
-    r.done()
-    return out
+    return read_record(body, dialect).results()
 
 
 class ScannerLink:
@@ -149,8 +111,9 @@ class ScannerLink:
 
 def pose_record(rt: Runtime, line_no: int, text: str, link: ScannerLink) -> dict:
     """The JSON record for one input line. `state`: free | infringed | invalid (the scanner
-    does not evaluate that field) | missing (LFErec does not report it) | stop (outside
-    the joint box) | error (the line is no pose). Only `free` means the field is clear."""
+    does not evaluate that field) | unknown (a result value other than 0..2, given as
+    `lferec_result`) | missing (LFErec does not report it) | stop (outside the joint box)
+    | error (the line is no pose). Only `free` means the field is clear."""
     try:
         angles = parse_angles(text.replace(",", " ").split(), rt.joint_names)
         sel = rt.select(angles)
@@ -170,14 +133,18 @@ def pose_record(rt: Runtime, line_no: int, text: str, link: ScannerLink) -> dict
     switched = None
     if activation.mode == "telegram":
         switched = link.activate_field_set(activation.value)
+    from fieldc.sick.lferec import RESULT_NAMES
+
     code = link.results(after=switched).get(activation.lferec_field)
-    state = "missing" if code is None else RESULT_NAMES.get(code, "invalid")
+    state = "missing" if code is None else RESULT_NAMES.get(code, "unknown")
     record.update(
         state=state,
         free=state == "free",
         lferec_field=activation.lferec_field,
         activation=activation.as_dict(),
     )
+    if code is not None:
+        record["lferec_result"] = code  # the value as sent (state unknown: outside 0..2)
     return record
 
 

@@ -4,12 +4,13 @@ It keeps field variables as CoLa-B payloads in memory; `mEEwriteall` writes them
 state file (atomically), as the real device stores parameters permanently only then. It
 checks the login hash per level, validates written structures and answers with the sFA
 codes a device would: unknown variable 3, not logged in 0x0A, truncated 8, too long 7,
-malformed 5, not fitting this device 4. `LFErec` and `LIDinputstate` get minimal records:
-every configured field is free unless a test sets its result (`set_result`). Field-set
-models (TiM781: 16 sets of 3 consecutive variables) take `sWN FieldSetSelectionMethod 1`
-(logged in) and then `sWN ActiveFieldSet <u16 1..16>`. LFErec reports every evaluable
-variable k as field k + 1, on TiM781 too (a real TiM reports only the active set's three
-fields as 1..3; tests that need that, e.g. tests/runtime, layer it on `_record`).
+malformed 5, not fitting this device 4 (also a distance beyond the model's range).
+`LFErec` records come in each model's recorded layout with time stamps (evaluation.py:
+LMS1xx/LMS5xx every configured field k as field k + 1, with the infringement block when
+infringed; TiM781 the active set's 3 fields as 1..3); every configured field is free
+unless its result is set (`set_result`, `fieldc emulate --infringe`). `LIDinputstate` gets
+a minimal record. Field-set models (TiM781: 16 sets of 3 consecutive variables) take
+`sWN FieldSetSelectionMethod 1` (logged in) and then `sWN ActiveFieldSet <u16 1..16>`.
 
 Events: `sEN LFErec 1` -> `sEA LFErec 1` and the current record as `sSN LFErec` right
 away; the subscription belongs to the connection (its Session) until `sEN LFErec 0` ->
@@ -27,12 +28,12 @@ import tempfile
 import threading
 from dataclasses import dataclass, field
 from fractions import Fraction
-from functools import lru_cache
 from pathlib import Path
 
 from fieldc.catalog import ScannerModel, angle_scale
 from fieldc.errors import InputError
 from fieldc.sick.cola import Telegram, error_telegram
+from fieldc.sick.evaluation import Evaluation
 from fieldc.sick.fieldvar import (
     FieldHeader,
     FieldVariable,
@@ -41,6 +42,7 @@ from fieldc.sick.fieldvar import (
     encode_field,
     unconfigured,
 )
+from fieldc.sick.lferec import encode_record
 from fieldc.sick.login import FACTORY_PASSWORDS, password_hash
 from fieldc.sick.telegrams import evaluable_variables, variable_name
 from fieldc.sick.values import DecodeError, reader, writer
@@ -100,17 +102,24 @@ class EmulatedScanner:
         self.results: dict[str, int] = {}  # variable -> LFErec result override (2 infringed)
         self.selection_method = 0  # FieldSetSelectionMethod: 0 inputs, 1 telegram
         self.active_field_set = 1  # 1-based
+        self.evaluation = Evaluation(FIELD_SET_SIZE.get(model.name))
+        self.evaluation.record(self.variables, self.results, 1)  # time stamps start now
 
     def set_result(self, variable: str, result: int) -> None:
-        """Make LFErec report `result` (0 invalid, 1 free, 2 infringed) for `variable`;
-        subscribed connections get a record (a real device reports a change at once)."""
+        """Make LFErec report `result` for `variable` while it is configured (1 free, 2
+        infringed; 0 invalid or any other u8 for tests); subscribed connections get a
+        record (a real device reports a change at once)."""
+        if not 0 <= result <= 0xFF:
+            raise ValueError(f"an LFErec result is a u8, not {result}")
         with self._lock:
             if self.results.get(variable) != result:
                 self.results[variable] = result
                 self._bump()
 
     def _bump(self) -> None:
-        """Called with the lock held: the LFErec results may differ now."""
+        """Called with the lock held: the LFErec results may differ now (and the entries
+        that changed get their time stamp now)."""
+        self.evaluation.record(self.variables, self.results, self.active_field_set)
         self.generation += 1
         self._changed.notify_all()
 
@@ -297,8 +306,10 @@ class EmulatedScanner:
         return [Telegram("sWA", t.name, b"", dialect)]
 
     def _fits(self, var: FieldVariable) -> bool:
-        """Does `var` make sense on this device (header, type, angles, distances)?"""
+        """Does `var` make sense on this device (header, type, angles, distances)? A
+        distance beyond the model's range does not (a rectangle's: its reference point)."""
         h, m = var.header, self.model
+        reach_raw = m.range_max_m * 1000.0 / m.distance_scale  # raw units; offset is 0
         scales = {angle_scale(r): r for r in m.resolutions_deg}  # exact resolution per scale
         if (
             h.distance_scale != m.distance_scale
@@ -316,42 +327,21 @@ class EmulatedScanner:
                     return False
                 if p.start != 0xFFFF and p.start > p.stop:
                     return False
+                if p.stop > reach_raw:
+                    return False
                 last = p.angle_index
-        return True
+        rectangles = [var.rectangle, var.dynamic.rectangle if var.dynamic else None]
+        return all(r is None or r.ref_distance <= reach_raw for r in rectangles)
 
     def _record(self, name: str, dialect: str) -> bytes:
-        """Minimal LFErec (per evaluable field: 0 invalid when unconfigured, 1 free) or
-        LIDinputstate (4 inputs, all 0) record, without a timestamp."""
+        """The LFErec record (evaluation.py) or a minimal LIDinputstate (4 inputs, all 0)."""
+        if name == "LFErec":
+            record = self.evaluation.record(self.variables, self.results, self.active_field_set)
+            return encode_record(record, dialect)
         w = writer(dialect)
-        if name == "LIDinputstate":
-            w.int("u16", 0)
-            w.int("u32", self._clock)
-            for _ in range(4):
-                w.int("u8", 0)
-            w.int("u16", 0)
-            return w.getvalue()
-        decoded = [(k, _evaluated(v)) for k, v in sorted(self.variables.items())]
-        fields = [(k, f) for k, f in decoded if f is not None]
-        w.int("u16", len(fields))
-        for i, (name, (header, configured)) in enumerate(fields):
-            w.int("u16", 1)  # version
-            w.int("u8", i + 1)  # field index
-            w.int("u32", self._clock)  # system counter
-            w.f32(header.distance_scale)
-            w.f32(header.distance_offset_mm)
-            w.int("u32", header.angle_scale)
-            w.int("i32", header.angle_offset)
-            result = self.results.get(name, 1) if configured else 0
-            w.int("u8", result)  # 0 invalid, 1 free, 2 infringed
-            for _ in range(3):
-                w.int("u16", 0)
-            w.int("u16", 0)  # time state: no timestamp
+        w.int("u16", 0)
+        w.int("u32", self._clock)
+        for _ in range(4):
+            w.int("u8", 0)
+        w.int("u16", 0)
         return w.getvalue()
-
-
-@lru_cache(maxsize=256)
-def _evaluated(data: bytes) -> tuple[FieldHeader, bool] | None:
-    """A variable's header and whether it is configured; None when it is no field. Cached:
-    decoding every field for every record (events, several a second) costs milliseconds."""
-    f = decode_field(data)
-    return (f.header, f.configured) if isinstance(f, FieldVariable) else None

@@ -113,7 +113,7 @@ class Emulator:
 
         class Handler(socketserver.BaseRequestHandler):
             def handle(self) -> None:
-                emulator._serve_socket(self.request)
+                emulator._serve_socket(self.request, self.client_address)
 
         class Server(socketserver.ThreadingTCPServer):
             allow_reuse_address = True
@@ -173,10 +173,16 @@ class Emulator:
 
     # --- serving ---------------------------------------------------------------------------
 
-    def _serve_socket(self, conn: socket.socket) -> None:
-        conn.settimeout(POLL_S)
-        conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)  # answers are small
-        self.log(f"connection from {conn.getpeername()[0]}")
+    def _serve_socket(self, conn: socket.socket, peer: tuple) -> None:
+        """One TCP connection; `peer` is the address accept() returned (a connection reset
+        at once has no peer name any more: getpeername() would raise)."""
+        self.log(f"connection from {peer[0]}")
+        try:
+            conn.settimeout(POLL_S)
+            conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)  # answers are small
+        except OSError:
+            conn.close()  # reset before the first byte: nothing to answer
+            return
 
         def read() -> bytes | None:
             try:

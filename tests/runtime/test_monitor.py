@@ -84,20 +84,6 @@ def test_decode_both_dialects_roundtrip():
         assert decode_lferec(encode_lferec(results, dialect), dialect) == results
 
 
-class TimScanner(EmulatedScanner):
-    """fieldc.sick's emulated TiM781 (it takes FieldSetSelectionMethod and ActiveFieldSet
-    and reports every variable k as LFErec field k + 1), reporting only the active set's
-    three fields as 1..3 as a real TiM does (set s = variables 3(s-1) .. 3(s-1)+2)."""
-
-    def _record(self, name: str, dialect: str) -> bytes:
-        record = super()._record(name, dialect)
-        if name != "LFErec":
-            return record
-        by_variable = {n - 1: r for n, r in decode_lferec(record, dialect).items()}
-        first = 3 * (self.active_field_set - 1)
-        return encode_lferec({i + 1: by_variable[first + i] for i in range(3)}, dialect)
-
-
 def emulator(scanner: EmulatedScanner, dialect: str = "b", **kw) -> Emulator:
     return Emulator(scanner, dialect=dialect, event_interval_s=EVENT_INTERVAL_S, **kw)
 
@@ -180,6 +166,26 @@ def test_monitor_host_mode_reports_the_injected_infringement(tmp_path, dialect):
 
 
 def test_monitor_unconfigured_field_is_invalid_not_free(tmp_path):
+    """A TiM781 reports its active set's 3 fields also when they are not configured, with
+    result 0: invalid."""
+    folder = write_folder(
+        tmp_path / "tim", model="TiM781", selection="telegram", n_fields=3, beams=811
+    )
+    rt = load(folder)
+    pose = next(iter(poses_by_field(rt, 1).values()))
+    scanner = EmulatedScanner(MODELS["TiM781"])  # nothing uploaded
+    scanner.selection_method = 1  # set once in SOPAS ET
+    with emulator(scanner) as emu:
+        _, port = emu.start_tcp()
+        result = monitor(folder, port, [" ".join(map(str, pose))])
+    assert result.exit_code == 0, result.stderr
+    (r,) = records(result)
+    assert r["state"] == "invalid" and r["free"] is False and r["lferec_result"] == 0
+
+
+def test_monitor_on_an_lms_with_no_field_configured_names_the_cause(tmp_path):
+    """Nothing configured, a real LMS511 sends `sSN LFErec 0000`; the monitor exits 4 and
+    says why, instead of reporting every pose as missing."""
     folder = write_folder(tmp_path / "lms", model="LMS151", n_fields=3)
     rt = load(folder)
     pose = next(iter(poses_by_field(rt, 1).values()))
@@ -187,9 +193,11 @@ def test_monitor_unconfigured_field_is_invalid_not_free(tmp_path):
     with emulator(scanner) as emu:
         _, port = emu.start_tcp()
         result = monitor(folder, port, [" ".join(map(str, pose))])
-    assert result.exit_code == 0
-    (r,) = records(result)
-    assert r["state"] == "invalid" and r["free"] is False
+    assert result.exit_code == 4 and result.stdout == ""
+    assert "LFErec record holds no field: no fields or evaluation cases are configured" in (
+        result.stderr
+    )
+    assert "upload the build" in result.stderr
 
 
 def test_monitor_telegram_mode_switches_field_sets(tmp_path):
@@ -199,7 +207,7 @@ def test_monitor_telegram_mode_switches_field_sets(tmp_path):
     rt = load(folder)
     poses = poses_by_field(rt, 9)
     infringed_field = 7  # variable field007: set 3, LFErec field 2
-    scanner = TimScanner(MODELS["TiM781"])
+    scanner = EmulatedScanner(MODELS["TiM781"])  # reports the active set
     configure(scanner, folder)
     scanner.set_result("field007", 2)
     lines = [" ".join(map(str, p)) for p in poses.values()]
@@ -318,7 +326,7 @@ def test_monitor_never_reports_a_record_of_the_previous_field_set(tmp_path):
     rt = load(folder)
     poses = poses_by_field(rt, 9)
     assert {1, 4} <= set(poses)  # set 1 and set 2, both LFErec field 2
-    scanner = TimScanner(MODELS["TiM781"])
+    scanner = EmulatedScanner(MODELS["TiM781"])  # reports the active set
     configure(scanner, folder)
     scanner.selection_method = 1
     scanner.set_result("field001", 2)  # set 1's second field is infringed, set 2's is free

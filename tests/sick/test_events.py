@@ -56,7 +56,7 @@ def test_subscription_reports_every_change(emulator, connect, over, dialect):
     mark = t.event_seq
     t.subscribe("LFErec")
     first = results(t.next_event("LFErec", after=mark))  # sent right after sEA LFErec 1
-    assert first == {1: 1, **{k: 0 for k in range(2, 11)}}  # field000 free, the rest invalid
+    assert first == {1: 1}  # field000 free; an LMS reports only configured fields
     for result in (2, 1, 2):  # infringed, cleared, infringed again
         mark = t.event_seq
         emu.scanner.set_result("field000", result)

@@ -135,17 +135,19 @@ def test_lferec_and_inputs(scanner):
     assert [(a.command, a.name, a.body[:1]) for a in answers][0] == ("sEA", "LFErec", b"\x01")
     record = answers[1]
     assert (record.command, record.name) == ("sSN", "LFErec")
+    # an LMS reports its configured fields only: one entry of 43 bytes, as a recorded free
+    # entry (no infringement, empty name and comment, a time block)
     r = BinaryReader(record.body)
-    n = r.int("u16")
-    assert n == 10 and len(record.body) == 2 + 10 * 32
-    results = []
-    for _ in range(n):
-        r.int("u16"), r.int("u8"), r.int("u32")
-        assert (r.f32(), r.f32(), r.int("u32"), r.int("i32")) == (1.0, 0.0, 5000, -450000)
-        results.append(r.int("u8"))
-        [r.int("u16") for _ in range(4)]
+    assert r.int("u16") == 1 and len(record.body) == 2 + 43
+    assert (r.int("u16"), r.int("u8")) == (1, 1)  # version, field number
+    r.int("u32")  # system counter
+    assert (r.f32(), r.f32(), r.int("u32"), r.int("i32")) == (1.0, 0.0, 5000, -450000)
+    assert r.int("u8") == 1  # free
+    assert [r.int("u16") for _ in range(4)] == [0, 0, 0, 1]  # time state 1
+    assert r.int("u16") == 1970
+    [r.int("u8") for _ in range(5)]
+    assert r.int("u32") % 1000 == 0  # whole milliseconds, as recorded
     r.done()
-    assert results == [1] + [0] * 9  # field000 configured (free), the rest invalid
     inputs = ask(scanner, s, Telegram("sRN", "LIDinputstate"))
     assert len(inputs.body) == 12
     assert sfa(ask(scanner, s, Telegram("sEN", "LMDscandata", b"\x01"))) == 0x0F
@@ -197,9 +199,10 @@ def test_set_result_shows_in_lferec(scanner):
     scanner.set_result("field000", 2)
     body = ask(scanner, s, Telegram("sRN", "LFErec")).body
     r = BinaryReader(body)
-    assert r.int("u16") == 10
+    assert r.int("u16") == 1 and len(body) == 2 + 58  # as a recorded infringed LMS511 entry
     r.int("u16"), r.int("u8"), r.int("u32"), r.f32(), r.f32(), r.int("u32"), r.int("i32")
     assert r.int("u8") == 2  # infringed
+    assert r.int("u16") == 1  # one 15-byte infringement block follows
 
 
 def test_field_set_selection_on_tim781(tmp_path):
