@@ -130,9 +130,12 @@ def monitor(
     whether the scanner reports it free or infringed, from the newest LFErec record it
     sent after the pose was read (subscribed at the start, unsubscribed at the end).
     `state` is free, infringed, invalid (the scanner does not evaluate that field),
-    missing, stop (outside the joint box) or error (the line is no pose); only free means
-    clear. Exit 1 at the
-    end if any line was no pose; exit 4 when the scanner fails."""
+    unknown (a result value other than 0, 1, 2; `lferec_result` gives it), missing (the
+    record does not report that field), stop (outside the joint box) or error (the line is
+    no pose); only free means clear. Reads the records of LMS1xx, LMS5xx and TiM7xx
+    scanners (docs/lferec.md). Exit 1 at the end if any line was no pose; exit 4 when the
+    scanner fails, when its record holds no field (no fields or evaluation cases
+    configured) or cannot be read (the message gives the frame in hex: please report it)."""
     import sys
 
     from fieldc.errors import InputError

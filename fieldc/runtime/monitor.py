@@ -23,7 +23,6 @@ from __future__ import annotations
 import queue
 import threading
 from collections.abc import Callable, Generator, Iterable
-from dataclasses import dataclass
 
 from fieldc.errors import DeviceError, InputError
 from fieldc.runtime.lookup import Runtime, parse_angles

@@ -104,6 +104,27 @@ def upload(
     click.echo(report.text(), err=True)
 
 
+def _read_control(scanner) -> None:
+    """Control lines from stdin, by a daemon thread (it may block on a terminal at exit)."""
+    import sys
+    import threading
+
+    from fieldc.sick.infringe import SpecError, parse_control
+
+    def read() -> None:
+        for n, line in enumerate(sys.stdin, 1):
+            try:
+                command = parse_control(line, scanner.model)
+            except SpecError as exc:
+                _say(f"emulate: control line {n}: {exc}")
+                continue
+            if command is not None:
+                scanner.set_result(*command)
+                _say(f"emulate: {command[0]}: result {command[1]}")
+
+    threading.Thread(target=read, name="fieldc-emulate-control", daemon=True).start()
+
+
 def _listen(value: str) -> tuple[str, int]:
     host, sep, port = value.rpartition(":")
     if not sep or not port.isdigit() or not host:
@@ -153,6 +174,21 @@ def _listen(value: str) -> tuple[str, int]:
     metavar="SECONDS",
     help="A subscriber (sEN LFErec 1) gets a record this often, and at every change.",
 )
+@click.option(
+    "--infringe",
+    "infringe_specs",
+    multiple=True,
+    metavar="FIELD[@FROM[-TO]]",
+    help="Report field FIELD (a build's field index k, or fieldNNN) infringed in LFErec, "
+    "from FROM to TO seconds after the start (default: from the start, for good). "
+    "Repeatable, e.g. --infringe 3@2-5 --infringe 3@8.",
+)
+@click.option(
+    "--control",
+    is_flag=True,
+    help="Read control lines on stdin while running: `infringe FIELD`, `free FIELD`, "
+    "`result FIELD CODE`.",
+)
 def emulate(
     listen: str | None,
     use_pty: bool,
@@ -162,6 +198,8 @@ def emulate(
     dialect: str,
     faults: tuple[str, ...],
     event_interval_s: float,
+    infringe_specs: tuple[str, ...],
+    control: bool,
 ) -> None:
     """Run a scanner emulator in the foreground (Ctrl-C stops it).
 
@@ -169,16 +207,27 @@ def emulate(
     its field variables in --state (persisted only by mEEwriteall, as the real device),
     checks the login and validates what is written. Prints one URL per line on stdout
     (socket://HOST:PORT, the pty's path) for `fieldc upload --port`.
+
+    LFErec records (`sEN LFErec 1`, `sRN LFErec`) come in the model's recorded layout
+    with time stamps: an LMS reports its configured fields (none configured: an empty
+    record, as a real LMS511), a TiM781 the 3 fields of its active set. A configured field
+    is free unless --infringe or --control says otherwise; `fieldc monitor` and your own
+    controller see it as from a real scanner (docs/lferec.md).
     """
     from pathlib import Path
 
     from fieldc.sick.device import EmulatedScanner
     from fieldc.sick.emulator import Emulator, parse_faults
+    from fieldc.sick.infringe import SpecError, parse_infringement, schedule
 
     try:
         fault_cfg, deny = parse_faults(faults)
     except ValueError as exc:
         raise click.BadParameter(str(exc), param_hint="--fault") from None
+    try:
+        steps = schedule([parse_infringement(s, MODELS[model]) for s in infringe_specs])
+    except SpecError as exc:
+        raise click.BadParameter(str(exc), param_hint="--infringe") from None
     scanner = EmulatedScanner(
         MODELS[model], Path(state_file) if state_file else None, password, deny_write=deny
     )
@@ -203,6 +252,9 @@ def emulate(
         raise DeviceError(f"cannot start the emulator: {exc}") from None
     where = f"state in {state_file}" if state_file else "no --state: nothing persists"
     _say(f"emulating {model} ({'CoLa-B' if dialect == 'b' else 'CoLa-A'}), {where}; Ctrl-C stops")
+    emu.start_schedule(steps)
+    if control:
+        _read_control(scanner)
     try:
         emu.wait()
     except KeyboardInterrupt:

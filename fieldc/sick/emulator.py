@@ -37,6 +37,7 @@ from dataclasses import dataclass
 
 from fieldc.sick.cola import FrameError, FrameSplitter, Telegram, parse_payload
 from fieldc.sick.device import EmulatedScanner, Session
+from fieldc.sick.lferec import RESULT_NAMES
 
 POLL_S = 0.1  # how often the serving threads look at the stop flag
 EVENT_INTERVAL_S = 0.2  # a subscribed connection gets an LFErec record at least this often
@@ -136,6 +137,24 @@ class Emulator:
         thread.start()
         self._threads.append(thread)
         return os.ttyname(slave)
+
+    def start_schedule(self, steps: list[tuple[float, str, int]]) -> None:
+        """Set the results of `steps` (seconds from now, variable, result; in time order,
+        see infringe.schedule) from a thread, each at its time, until stop()."""
+        if not steps:
+            return
+        t0 = time.monotonic()
+
+        def run() -> None:
+            for at_s, variable, result in steps:
+                if self._stop.wait(max(0.0, t0 + at_s - time.monotonic())):
+                    return
+                self.scanner.set_result(variable, result)
+                self.log(f"{variable}: result {result} ({RESULT_NAMES.get(result, 'unknown')})")
+
+        thread = threading.Thread(target=run, name="fieldc-emulate-schedule", daemon=True)
+        thread.start()
+        self._threads.append(thread)
 
     def stop(self) -> None:
         self._stop.set()

@@ -62,3 +62,17 @@ def load_vectors(name: str) -> list[tuple[str, str, bytes]]:
         variable, answer, hexdata = line.split()
         rows.append((variable, answer, bytes.fromhex(hexdata)))
     return rows
+
+
+def load_lferec_vectors() -> list[tuple[str, str, bytes, dict[int, int]]]:
+    """vectors/lferec-real.txt: (device, recording#entry, whole CoLa-B frame, the
+    index -> result that SICK's driver decodes)."""
+    rows = []
+    for line in (VECTORS / "lferec-real.txt").read_text().splitlines():
+        if line.startswith("#") or not line.strip():
+            continue
+        frame_part, _, decoded = line.partition("# fields index:result")
+        device, recording, hexdata = frame_part.split()
+        pairs = (item.split(":") for item in decoded.split())
+        rows.append((device, recording, bytes.fromhex(hexdata), {int(i): int(r) for i, r in pairs}))
+    return rows

@@ -4,6 +4,8 @@ LFErec / LIDinputstate, dialects; directly and over loopback TCP."""
 from __future__ import annotations
 
 import json
+import socket
+import struct
 
 import pytest
 from sickhelpers import load_vectors
@@ -12,16 +14,18 @@ from fieldc.catalog import MODELS
 from fieldc.errors import InputError
 from fieldc.sick.cola import Telegram
 from fieldc.sick.device import EmulatedScanner, Session, factory_variables
+from fieldc.sick.emulator import Emulator
 from fieldc.sick.fieldvar import (
     FieldHeader,
     FieldVariable,
+    Rectangle,
     SegmentPoint,
     Unavailable,
     decode_field,
     encode_field,
 )
 from fieldc.sick.login import login_telegram
-from fieldc.sick.transport import LinkError, RefusedError
+from fieldc.sick.transport import LinkError, PortSettings, RefusedError, Transport
 from fieldc.sick.values import BinaryReader
 
 HEADER = FieldHeader(1.0, 0.0, 5000, -450000)
@@ -219,3 +223,51 @@ def test_field_set_selection_on_tim781(tmp_path):
     assert sfa(ask(tim, anon, Telegram("sWN", "ActiveFieldSet", b"\x01"))) == 0x08
     lms = EmulatedScanner(MODELS["LMS111"])
     assert sfa(ask(lms, anon, Telegram("sWN", "ActiveFieldSet", u16))) == 0x03
+
+
+@pytest.mark.parametrize(
+    "point, fits",
+    [
+        (SegmentPoint(250, 0xFFFF, 56000), False),  # 56 m on a 20 m LMS111 (issue 16)
+        (SegmentPoint(250, 0xFFFF, 20001), False),
+        (SegmentPoint(250, 0xFFFF, 20000), True),  # the range itself
+        (SegmentPoint(250, 30000, 0xFFFF), False),  # a start beyond the range, stop too
+    ],
+)
+def test_a_distance_beyond_the_models_range_gets_sfa_4(scanner, point, fits):
+    s = logged_in(scanner)
+    var = FieldVariable(HEADER, 2, 1, (SegmentPoint(240, 0xFFFF, 1200), point))
+    answer = ask(scanner, s, Telegram("sWN", "field000", encode_field(var)))
+    if fits:
+        assert answer.command == "sWA"
+    else:
+        assert sfa(answer) == 0x04
+        assert decode_field(scanner.snapshot()["field000"]) != var  # not taken
+
+
+def test_a_rectangle_beyond_the_models_range_gets_sfa_4(scanner):
+    s = logged_in(scanner)
+    far = FieldVariable(HEADER, 1, 1, rectangle=Rectangle(0, 25000, 0, 500, 500))
+    assert sfa(ask(scanner, s, Telegram("sWN", "field000", encode_field(far)))) == 0x04
+    near = FieldVariable(HEADER, 1, 1, rectangle=Rectangle(0, 2500, 0, 500, 500))
+    assert ask(scanner, s, Telegram("sWN", "field000", encode_field(near))).command == "sWA"
+
+
+def test_a_connection_reset_at_once_prints_no_traceback(capfd):
+    """An RST right after connect: the emulator used to print getpeername's OSError
+    traceback (issue 16); it must close that connection quietly and serve the next."""
+    logged: list[str] = []
+    with Emulator(EmulatedScanner(MODELS["LMS111"]), log=logged.append) as emu:
+        host, port = emu.start_tcp()
+        for _ in range(20):
+            c = socket.create_connection((host, port))
+            c.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack("ii", 1, 0))
+            c.close()  # linger 0: the close sends RST
+        t = Transport(PortSettings(url=f"socket://{host}:{port}", timeout_s=5))
+        try:
+            assert t.request(Telegram("sRN", "field010"), "sRA").body == b"\x00"
+        finally:
+            t.close()
+    err = capfd.readouterr().err
+    assert "Traceback" not in err and "OSError" not in err, err
+    assert logged.count("connection from 127.0.0.1") == 21
