@@ -20,7 +20,7 @@ from fieldc.catalog import ScannerModel
 from fieldc.sick.telegrams import evaluable_variables, variable_name
 
 FREE, INFRINGED = 1, 2
-_NUMBER = r"\d+(?:\.\d+)?"
+_NUMBER = r"[0-9]+(?:\.[0-9]+)?"
 _SPEC = re.compile(rf"(?P<field>[^@]+?)(?:@(?P<start>{_NUMBER})(?:-(?P<end>{_NUMBER}))?)?")
 
 
@@ -42,9 +42,9 @@ def parse_field(text: str, model: ScannerModel) -> str:
     """The variable that FIELD names: `3` or `field003`; only an evaluable one."""
     text = text.strip()
     n = evaluable_variables(model)
-    if re.fullmatch(r"\d+", text):
+    if re.fullmatch(r"[0-9]+", text):
         index = int(text)
-    elif re.fullmatch(r"field\d{3}", text):
+    elif re.fullmatch(r"field[0-9]{3}", text):
         index = int(text[5:])
     else:
         raise SpecError(f"expected a field index 0..{n - 1} or fieldNNN, got {text!r}")
@@ -90,7 +90,7 @@ def parse_control(line: str, model: ScannerModel) -> tuple[str, int] | None:
     if words[0] in ("infringe", "free") and len(words) == 2:
         return parse_field(words[1], model), INFRINGED if words[0] == "infringe" else FREE
     if words[0] == "result" and len(words) == 3:
-        if not re.fullmatch(r"\d{1,3}", words[2]) or int(words[2]) > 0xFF:
+        if not re.fullmatch(r"[0-9]{1,3}", words[2]) or int(words[2]) > 0xFF:
             raise SpecError(f"expected a result 0..255, got {words[2]!r}")
         return parse_field(words[1], model), int(words[2])
     raise SpecError(
