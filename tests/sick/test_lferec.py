@@ -306,3 +306,16 @@ def test_a_huge_unreadable_record_is_cut_in_the_message():
     body = b"\x00\x01" + bytes(5000)
     with pytest.raises(DeviceError, match=r"\(first 2048 of 5002 bytes\)"):
         read_record(body)
+
+
+def test_the_sra_answer_of_sicks_test_emulator():
+    """The `sRA LFErec` body that SICK's own test emulator answers (sick_scan_xd,
+    testcase_generator.cpp; data only): a TiM781 layout, fields 1:0 2:1 3:1."""
+    body = bytes.fromhex(
+        "0003000101000000003f8000000000000000000d05fff9223000000000000000000107b201010304"
+        "1d00076e58000102000000003f8000000000000000000d05fff9223001000000000000000107b201"
+        "0103041d00076e58000103000000003f8000000000000000000d05fff9223001000000000000000107"
+        "b2010103041d00076e58"
+    )
+    assert read_record(body).results() == {1: 0, 2: 1, 3: 1}
+    assert driver_rule(body, lms=False)[0] == {1: 0, 2: 1, 3: 1}
