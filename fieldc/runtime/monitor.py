@@ -26,6 +26,7 @@ from collections.abc import Callable, Generator, Iterable
 
 from fieldc.errors import DeviceError, InputError
 from fieldc.runtime.lookup import Runtime, parse_angles
+from fieldc.sick.lferec import RESULT_NAMES, read_record
 
 EVENT = "LFErec"
 IDLE_POLL_S = 0.1  # while no pose arrives, take in the scanner's events this often
@@ -36,8 +37,6 @@ def decode_lferec(body: bytes, dialect: str = "b") -> dict[int, int]:
     """The results of an LFErec record's body (after `sSN LFErec ` / `sRA LFErec `):
     field number -> result value. Raises DeviceError when it cannot be read (with the
     frame's hex) or holds no field (naming the cause)."""
-    from fieldc.sick.lferec import read_record
-
     return read_record(body, dialect).results()
 
 
@@ -132,8 +131,6 @@ def pose_record(rt: Runtime, line_no: int, text: str, link: ScannerLink) -> dict
     switched = None
     if activation.mode == "telegram":
         switched = link.activate_field_set(activation.value)
-    from fieldc.sick.lferec import RESULT_NAMES
-
     code = link.results(after=switched).get(activation.lferec_field)
     state = "missing" if code is None else RESULT_NAMES.get(code, "unknown")
     record.update(

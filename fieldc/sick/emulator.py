@@ -8,7 +8,8 @@ every `event_interval_s` (a real device reports at its evaluation rate). Answers
 share one writer lock per connection, and an event record is built and written under it,
 so frames never interleave and a record written after an answer reflects the state the
 answer left. Events are skipped, not queued, while the peer does not read (a full socket
-or pty buffer), as a serial line would lose them.
+or pty buffer), as a serial line would lose them. `start_schedule` changes results at
+given times (`fieldc emulate --infringe`, infringe.py).
 
 Faults are one-shot and count the frames received since the start, across connections:
 drop the connection instead of answering frame N+1, corrupt the answer to frame N, delay
