@@ -110,6 +110,7 @@ def _read_control(scanner) -> None:
     import threading
 
     from fieldc.sick.infringe import SpecError, parse_control
+    from fieldc.sick.lferec import RESULT_NAMES
 
     def read() -> None:
         for n, line in enumerate(sys.stdin, 1):
@@ -119,8 +120,11 @@ def _read_control(scanner) -> None:
                 _say(f"emulate: control line {n}: {exc}")
                 continue
             if command is not None:
-                scanner.set_result(*command)
-                _say(f"emulate: {command[0]}: result {command[1]}")
+                variable, result = command
+                scanner.set_result(variable, result)
+                _say(
+                    f"emulate: {variable}: result {result} ({RESULT_NAMES.get(result, 'unknown')})"
+                )
 
     threading.Thread(target=read, name="fieldc-emulate-control", daemon=True).start()
 

@@ -139,4 +139,5 @@ def test_emulate_infringes_on_schedule_and_on_control_lines(tmp_path):
     assert proc.returncode == 0, err
     assert "field000: result 2 (infringed)" in err and "field000: result 1 (free)" in err
     assert "control line 2: expected `infringe FIELD`" in err
+    assert "field001: result 2 (infringed)" in err and "field001: result 3 (unknown)" in err
     assert "Traceback" not in err
