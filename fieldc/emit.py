@@ -54,11 +54,14 @@ def looks_like_build(folder: Path) -> bool:
     entries = [p.name for p in folder.iterdir()]
     if not entries:
         return True
+    from fieldc.outdir.files import read_json
+
     try:
-        doc = json.loads((folder / "fields.json").read_text())
-        return doc.get("format", "").startswith("fieldc.fields/")
-    except (OSError, ValueError, AttributeError):
+        doc = read_json(folder / "fields.json")
+    except InputError:  # missing, no regular file, too large, not JSON: not a build
         return False
+    fmt = doc.get("format") if isinstance(doc, dict) else None
+    return isinstance(fmt, str) and fmt.startswith("fieldc.fields/")
 
 
 def write_folder(target: Path, files: dict[str, bytes]) -> None:

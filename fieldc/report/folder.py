@@ -1,18 +1,19 @@
 """Reading a build folder for the report: machine.yaml, fields.json, lookup.json,
 certificate.json, and verify.json when `fieldc verify` has written one.
 
-Anything missing or unreadable is bad input (InputError, exit 1) with the file and, for
-JSON, the line and column; the report is never drawn from a half-read folder.
+Anything missing, unreadable or undecodable is bad input (InputError, exit 1) with the
+file and, for JSON, the line and column (read through fieldc.outdir.files: regular files
+only, bounded size, bounded JSON); the report is never drawn from a half-read folder.
 """
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
 from fieldc.errors import InputError, Problem
 from fieldc.machine import Machine
+from fieldc.outdir.files import limit_of, parse_json, read_regular
 
 REQUIRED = ("machine.yaml", "fields.json", "lookup.json", "certificate.json")
 VERIFY = "verify.json"
@@ -42,19 +43,14 @@ def read_build(outdir: Path) -> BuildDocs:
     if not outdir.is_dir():
         what = "no such folder" if not outdir.exists() else "not a folder"
         raise InputError(f"{outdir}: {what} (expected the output of fieldc build)")
-    missing = [n for n in REQUIRED if not (outdir / n).is_file()]
+    missing = [n for n in REQUIRED if not (outdir / n).exists()]
     if missing:
         raise InputError(
             f"{outdir}: not a complete fieldc build: missing {', '.join(missing)} "
             f"(a build writes {', '.join(REQUIRED)})"
         )
-    names = list(REQUIRED) + ([VERIFY] if (outdir / VERIFY).is_file() else [])
-    raw = {}
-    for name in names:
-        try:
-            raw[name] = (outdir / name).read_bytes()
-        except OSError as exc:
-            raise InputError(f"{outdir / name}: cannot be read: {exc.strerror or exc}") from None
+    names = list(REQUIRED) + ([VERIFY] if (outdir / VERIFY).exists() else [])
+    raw = {name: read_regular(outdir / name, limit_of(name)) for name in names}
     docs = {name: _json(outdir / name, raw[name]) for name in names if name.endswith(".json")}
     for name, (prefix, keys) in FORMATS.items():
         _check_format(outdir / name, docs[name], prefix, keys)
@@ -75,16 +71,7 @@ def read_build(outdir: Path) -> BuildDocs:
 
 
 def _json(path: Path, data: bytes) -> dict:
-    try:
-        doc = json.loads(data.decode("utf-8"))
-    except UnicodeDecodeError as exc:
-        raise InputError(
-            Problem(str(path), None, None, "", f"not UTF-8 (byte {exc.start})")
-        ) from None
-    except json.JSONDecodeError as exc:
-        raise InputError(
-            Problem(str(path), exc.lineno, exc.colno, "", f"not valid JSON: {exc.msg}")
-        ) from None
+    doc = parse_json(path, data)
     if not isinstance(doc, dict):
         raise InputError(
             Problem(str(path), None, None, "", f"expected a JSON object, got {type(doc).__name__}")

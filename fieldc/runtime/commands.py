@@ -137,7 +137,7 @@ def monitor(
 
     from fieldc.errors import InputError
     from fieldc.runtime.lookup import load
-    from fieldc.runtime.monitor import ScannerLink, run_monitor
+    from fieldc.runtime.monitor import ScannerLink, input_lines, run_monitor
     from fieldc.sick.transport import PortSettings, Transport
 
     rt = load(outdir, require_proved=not allow_unproved)
@@ -145,6 +145,6 @@ def monitor(
         url, baudrate, bytesize, parity, stopbits, timeout_s, dialect
     )
     with Transport(settings) as transport:
-        bad = run_monitor(rt, sys.stdin, ScannerLink(transport), _emit_json)
+        bad = run_monitor(rt, input_lines(sys.stdin.buffer), ScannerLink(transport), _emit_json)
     if bad:
         raise InputError(f"{bad} input line{'s' if bad > 1 else ''} held no pose (see above)")

@@ -1,15 +1,18 @@
 """Reading a build's output folder for the runtime (DESIGN section 7).
 
-lookup.json and fields.json are trusted only after their sha256 matches the one that
-certificate.json records: a folder edited, half-copied or mixed from two builds is refused
-with an InputError naming the file. Only this module touches the files; what it returns is
-plain, immutable data.
+machine.yaml, lookup.json and fields.json are trusted only after their sha256 matches the
+one that certificate.json records: a folder edited, half-copied or mixed from two builds is
+refused with an InputError naming the file. Then what lookup.json and fields.json repeat
+from machine.yaml (the joint grid, the scanner, selection, outside policy) must agree with
+it, by the comparison verify's integrity check runs (fieldc.outdir.agreement): a rewritten
+lookup whose hash was updated too never answers for poses the machine cannot reach. Files
+are read through fieldc.outdir.files (regular files only, bounded size, bounded JSON).
+Only this module touches the files; what it returns is plain, immutable data.
 """
 
 from __future__ import annotations
 
 import hashlib
-import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -18,13 +21,14 @@ import numpy as np
 
 from fieldc.catalog import MODELS, ScannerModel
 from fieldc.errors import CoverageError, InputError, Problem
+from fieldc.outdir.files import limit_of, parse_json, read_regular
 
 LOOKUP_FORMAT = "fieldc.lookup/1"
 FIELDS_FORMAT = "fieldc.fields/1"
 CERTIFICATE_FORMAT = "fieldc.certificate/1"
 OUTSIDE_POLICIES = ("stop", "fallback")
 SELECTION_MODES = ("host", "inputs", "telegram")
-HASHED_FILES = ("lookup.json", "fields.json")
+HASHED_FILES = ("machine.yaml", "lookup.json", "fields.json")
 
 
 @dataclass(frozen=True)
@@ -167,25 +171,7 @@ def _kind(value: Any) -> str:
 
 
 def _read(path: Path, what: str) -> bytes:
-    try:
-        return path.read_bytes()
-    except FileNotFoundError:
-        raise InputError(Problem(str(path), None, None, "", f"missing: {what}")) from None
-    except OSError as exc:
-        raise InputError(
-            Problem(str(path), None, None, "", f"cannot read: {exc.strerror}")
-        ) from None
-
-
-def _parse(path: Path, data: bytes) -> Any:
-    try:
-        return json.loads(data)
-    except UnicodeDecodeError:
-        raise InputError(Problem(str(path), None, None, "", "not UTF-8 text")) from None
-    except json.JSONDecodeError as exc:
-        raise InputError(
-            Problem(str(path), exc.lineno, exc.colno, "", f"not valid JSON: {exc.msg}")
-        ) from None
+    return read_regular(path, limit_of(path.name), f"missing: {what}")
 
 
 def _check_format(check: _Checker, doc: Any, expected: str) -> None:
@@ -357,6 +343,14 @@ def _check_fields(path: Path, doc: Any) -> tuple[str, ScannerModel, np.ndarray]:
         if not isinstance(distances, list) or not all(type(d) is int and d >= 0 for d in distances):
             check.fail(f"{where}.distances_mm", "expected a list of whole millimetres >= 0")
             continue
+        too_far = [d for d in distances if model is not None and d > model.range_max_m * 1000]
+        if too_far:
+            check.fail(
+                f"{where}.distances_mm",
+                f"{too_far[0]} mm is beyond the {model.name}'s range "  # type: ignore[union-attr]
+                f"({model.range_max_m * 1000:.0f} mm)",  # type: ignore[union-attr]
+            )
+            continue
         if beams is not None and len(distances) != beams:
             check.fail(
                 f"{where}.distances_mm", f"expected {beams} beams, got {len(distances)} values"
@@ -369,20 +363,21 @@ def _check_fields(path: Path, doc: Any) -> tuple[str, ScannerModel, np.ndarray]:
 
 
 def load_build(folder: str | Path, *, require_proved: bool = True) -> Build:
-    """Read and check an output folder. Raises InputError (naming the file) when the
-    certificate is missing or a hash does not match, and CoverageError when the
-    certificate says the build is not proved (unless require_proved is False)."""
+    """Read and check an output folder. Raises InputError (naming the file) when a file
+    is missing, cannot be read or decoded, a hash does not match, or lookup.json or
+    fields.json disagrees with machine.yaml; CoverageError when the certificate says the
+    build is not proved (unless require_proved is False)."""
     folder = Path(folder)
     if not folder.is_dir():
         raise InputError(
             Problem(str(folder), None, None, "", "not a build folder (no such directory)")
         )
     cert_path = folder / "certificate.json"
-    cert_doc = _parse(
+    cert_doc = parse_json(
         cert_path, _read(cert_path, "every build folder has one; run `fieldc build` again")
     )
     hashes, proved = _check_certificate(cert_path, cert_doc)
-    docs: dict[str, Any] = {}
+    raw: dict[str, bytes] = {}
     for name in HASHED_FILES:
         path = folder / name
         data = _read(path, "the folder is incomplete; run `fieldc build` again")
@@ -399,10 +394,12 @@ def load_build(folder: str | Path, *, require_proved: bool = True) -> Build:
                     f"changed after it was built; run `fieldc build` again",
                 )
             )
-        docs[name] = _parse(path, data)
+        raw[name] = data
+    docs = {name: parse_json(folder / name, raw[name]) for name in ("fields.json", "lookup.json")}
     machine, model, distances = _check_fields(folder / "fields.json", docs["fields.json"])
     lookup = _check_lookup(folder / "lookup.json", docs["lookup.json"], distances.shape[0])
     _check_against_certificate(cert_path, cert_doc, lookup["policy"])
+    _check_against_machine(folder, raw["machine.yaml"], docs, cert_doc.get("method") == "paper")
     if require_proved and not proved:
         raise CoverageError(
             f"{cert_path}: the build is not proved (method "
@@ -441,3 +438,44 @@ def _check_against_certificate(cert_path: Path, cert: dict, policy: str) -> None
                 f"records outside policy {recorded!r} but lookup.json has {policy!r}",
             )
         )
+
+
+def _check_against_machine(folder: Path, machine_yaml: bytes, docs: dict, paper: bool) -> None:
+    """lookup.json's grid, selection and outside policy and fields.json's scanner agree
+    with machine.yaml (verify's integrity comparison: fieldc.outdir.agreement)."""
+    from fieldc.machine import check_machine_text
+    from fieldc.outdir.agreement import fields_mismatches, lookup_mismatches
+
+    path = folder / "machine.yaml"
+    try:
+        text = machine_yaml.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(
+            Problem(str(path), None, None, "", f"not UTF-8 text (byte {exc.start})")
+        ) from None
+    try:
+        machine = check_machine_text(text, str(path))
+    except InputError as exc:
+        note = "the build's machine.yaml no longer checks; build again"
+        rows = [
+            p if isinstance(p, Problem) else Problem(str(path), None, None, "", p)
+            for p in exc.problems
+        ]
+        rows.append(Problem(str(path), None, None, "", note))
+        raise InputError(rows) from None
+    found = fields_mismatches(machine, docs["fields.json"], paper)
+    found += lookup_mismatches(machine, docs["lookup.json"])
+    if found:
+        problems = [Problem(str(folder / m.file), None, None, "", m.text) for m in found]
+        problems.append(
+            Problem(
+                str(folder),
+                None,
+                None,
+                "",
+                "its files disagree with its machine.yaml, so they are not what the build of "
+                "that machine wrote; refusing to select fields from it (run `fieldc build` "
+                "again, and `fieldc verify`)",
+            )
+        )
+        raise InputError(problems)

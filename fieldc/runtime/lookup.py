@@ -22,6 +22,7 @@ from pathlib import Path
 from fieldc.errors import InputError
 from fieldc.runtime.activation import Activation, activations
 from fieldc.runtime.folder import Build, load_build
+from fieldc.runtime.numbers import MAX_WORD_CHARS, parse_decimal, why_not_decimal
 
 
 @dataclass(frozen=True, slots=True)
@@ -156,17 +157,19 @@ class Runtime:
 
 
 def parse_angles(words: Sequence[str], names: Sequence[str]) -> list[float]:
-    """Angles as written on a command line or an input line, degrees. InputError for a
-    word that is not a number (NaN and inf parse here; select refuses them)."""
+    """Angles as written on a command line or an input line, degrees: plain decimal
+    numbers only (fieldc.runtime.numbers). InputError for any other word (nan and inf
+    parse here; select refuses them)."""
     angles = []
     for i, word in enumerate(words):
-        try:
-            angles.append(float(word))
-        except ValueError:
+        value = parse_decimal(word)
+        if value is None:
             name = f" ({names[i]})" if i < len(names) else ""
             raise InputError(
-                f"angle {i + 1}{name}: expected a number of degrees, got {word!r}"
-            ) from None
+                f"angle {i + 1}{name}: expected a plain decimal number of degrees, got "
+                f"{word[:MAX_WORD_CHARS]!r}{why_not_decimal(word)}"
+            )
+        angles.append(value)
     return angles
 
 

@@ -22,9 +22,11 @@ buffers or overrun a serial line).
 from __future__ import annotations
 
 import queue
+import re
 import threading
-from collections.abc import Callable, Generator, Iterable
+from collections.abc import Callable, Generator, Iterable, Iterator
 from dataclasses import dataclass
+from typing import BinaryIO
 
 from fieldc.errors import DeviceError, InputError
 from fieldc.runtime.lookup import Runtime, parse_angles
@@ -147,12 +149,39 @@ class ScannerLink:
         return self.transport.event_seq
 
 
+MAX_LINE_BYTES = 4096  # a pose of a few angles needs a few dozen; longer is no pose
+_SEPARATOR = re.compile(r"[ \t]*,[ \t]*|[ \t]+")
+
+
+def pose_words(text: str) -> list[str]:
+    """The angle words of a pose line (comment and ends stripped): separated by spaces,
+    tabs or one comma (with spaces around it or not). Two commas in a row or a comma at
+    an end leave an empty word, which is no number: a missing value is never skipped."""
+    return _SEPARATOR.split(text)
+
+
+def input_lines(stream: BinaryIO) -> Iterator[str]:
+    """The lines of a byte stream (monitor's stdin) as text, each at most MAX_LINE_BYTES
+    long in memory: a longer line is cut to MAX_LINE_BYTES + 1 bytes (so that run_monitor
+    reports it) and the rest of it skipped. Bytes that are not UTF-8 become U+FFFD, which
+    no number contains."""
+    while True:
+        line = stream.readline(MAX_LINE_BYTES + 1)
+        if not line:
+            return
+        if len(line) > MAX_LINE_BYTES and not line.endswith(b"\n"):
+            rest = line
+            while rest and not rest.endswith(b"\n"):
+                rest = stream.readline(MAX_LINE_BYTES)
+        yield line.decode("utf-8", "replace")
+
+
 def pose_record(rt: Runtime, line_no: int, text: str, link: ScannerLink) -> dict:
     """The JSON record for one input line. `state`: free | infringed | invalid (the scanner
     does not evaluate that field) | missing (LFErec does not report it) | stop (outside
     the joint box) | error (the line is no pose). Only `free` means the field is clear."""
     try:
-        angles = parse_angles(text.replace(",", " ").split(), rt.joint_names)
+        angles = parse_angles(pose_words(text), rt.joint_names)
         sel = rt.select(angles)
     except InputError as exc:
         return {"line": line_no, "state": "error", "free": False, "error": str(exc)}
@@ -193,10 +222,14 @@ def run_monitor(
         link.subscribe()
         poses = _read_ahead(lines, link.idle)
         for line_no, line in enumerate(poses, 1):
-            text = line.split("#", 1)[0].strip()
-            if not text:
-                continue
-            record = pose_record(rt, line_no, text, link)
+            if len(line.rstrip("\r\n")) > MAX_LINE_BYTES:
+                record = {"line": line_no, "state": "error", "free": False}
+                record["error"] = f"the line is longer than {MAX_LINE_BYTES} characters"
+            else:
+                text = line.split("#", 1)[0].strip(" \t\r\n")
+                if not text:
+                    continue
+                record = pose_record(rt, line_no, text, link)
             bad += record["state"] == "error"
             emit(record)
     except BaseException:

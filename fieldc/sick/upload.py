@@ -11,12 +11,11 @@ device. The password lives only in memory; no message names it or its hash.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from fieldc.errors import CoverageError, DeviceError, InputError
+from fieldc.errors import CoverageError, DeviceError
 from fieldc.sick.backup import save_backup
 from fieldc.sick.cola import Telegram
 from fieldc.sick.fieldvar import FieldVariable, decode_field, encode_field, unconfigured
@@ -45,16 +44,9 @@ class UploadReport:
 
 def load_plan(outdir: Path) -> UploadPlan:
     """The upload plan of a build folder's fields.json (InputError if it is not usable)."""
-    path = Path(outdir) / "fields.json"
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read it ({exc.strerror}): not a fieldc build?") from None
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise InputError(f"{path}:{exc.lineno}:{exc.colno}: {exc.msg}") from None
-    return plan_upload(doc)
+    from fieldc.outdir.files import read_json
+
+    return plan_upload(read_json(Path(outdir) / "fields.json", "missing: not a fieldc build?"))
 
 
 def check_verified(outdir: Path, progress=None) -> None:

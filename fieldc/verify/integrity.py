@@ -3,7 +3,8 @@
 - machine.yaml, fields.json and lookup.json have the sha256 the certificate names;
 - every format is the expected one, and every fact the files repeat from machine.yaml
   (scanner pose and beams, margin, error, joint grid, selection, outside policy, the
-  certificate's inputs) agrees with machine.yaml;
+  certificate's inputs) agrees with machine.yaml (the scanner and grid comparison is
+  fieldc.outdir.agreement's, which the runtime runs too);
 - the field count is within machine.yaml's and the model's limit, every distance is a
   whole millimetre within the model's range, every lookup cell names an existing field.
 
@@ -14,12 +15,17 @@ geometrically, the build as arrays (Build) for the other checks.
 from __future__ import annotations
 
 import hashlib
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from fieldc.machine import Machine
+from fieldc.outdir.agreement import (
+    fields_mismatches,
+    grid_counts,
+    lookup_mismatches,
+    same_number,
+)
 from fieldc.verify.folder import Folder
 
 HASHED = ("machine.yaml", "fields.json", "lookup.json")
@@ -48,14 +54,6 @@ class Build:
     @property
     def n_fields(self) -> int:
         return int(self.distances_mm.shape[0])
-
-
-def cells_of(min_deg: float, max_deg: float, step_deg: float) -> int:
-    """Cells of one joint: [min + k step, min(min + (k+1) step, max)], the last non-empty
-    (a remainder below 1e-9 step is no cell); at least 1."""
-    if max_deg <= min_deg:
-        return 1
-    return max(1, math.ceil((max_deg - min_deg) / step_deg - 1e-9))
 
 
 def check_integrity(folder: Folder) -> tuple[list[str], Build | None]:
@@ -136,63 +134,12 @@ def json_text(value: object) -> str:
     return {True: "true", False: "false", None: "null"}.get(value, repr(value))  # type: ignore[call-overload]
 
 
-def _same(a: object, b: float, tol: float = 1e-9) -> bool:
-    return (
-        isinstance(a, (int, float))
-        and not isinstance(a, bool)
-        and math.isclose(float(a), b, rel_tol=tol, abs_tol=tol)
-    )
-
-
 def _fields(m: Machine, doc: dict, paper: bool, problems: list[str]) -> np.ndarray | None:
     where = "integrity: fields.json"
     sc = m.scanner
     if doc.get("format") != "fieldc.fields/1":
         problems.append(f"{where}: format is {doc.get('format')!r}, expected 'fieldc.fields/1'")
-    if doc.get("machine") != m.name:
-        problems.append(f"{where}: machine is {doc.get('machine')!r}, machine.yaml says {m.name!r}")
-    s = doc.get("scanner")
-    if not isinstance(s, dict):
-        problems.append(f"{where}: scanner missing")
-        s = {}
-    res = float(sc.resolution_deg)
-    wedge_deg = res if m.fields.footprint == "wedge" else 0.0
-    expect = {
-        "rotation_deg": float(sc.rotation_deg),
-        "start_deg": float(sc.fov_deg[0]),
-        "resolution_deg": res,
-        "footprint_deg": 0.0 if paper else wedge_deg,
-        "measurement_error_m": 0.0 if paper else float(m.fields.measurement_error_m),
-    }
-    if s.get("model") != sc.model.name:
-        problems.append(
-            f"{where}: scanner.model is {s.get('model')!r}, machine.yaml says {sc.model.name!r}"
-        )
-    pos = s.get("position")
-    if not (
-        isinstance(pos, list)
-        and len(pos) == 2
-        and all(_same(p, float(q)) for p, q in zip(pos, sc.position_m, strict=True))
-    ):
-        problems.append(
-            f"{where}: scanner.position is {pos}, machine.yaml says {list(sc.position_m)}"
-        )
-    if s.get("mirrored") is not bool(sc.mirrored):
-        problems.append(
-            f"{where}: scanner.mirrored is {s.get('mirrored')}, machine.yaml says {sc.mirrored}"
-        )
-    if s.get("beams") != sc.beams:
-        problems.append(
-            f"{where}: scanner.beams is {s.get('beams')}, machine.yaml makes {sc.beams}"
-        )
-    for key, want in expect.items():
-        if not _same(s.get(key), want):
-            problems.append(f"{where}: scanner.{key} is {s.get(key)}, machine.yaml makes {want:g}")
-    if not _same(doc.get("margin_m"), float(m.fields.margin_m)):
-        problems.append(
-            f"{where}: margin_m is {doc.get('margin_m')}, machine.yaml fields.margin is "
-            f"{m.fields.margin_m:g}"
-        )
+    problems.extend(f"integrity: {x.file}: {x.text}" for x in fields_mismatches(m, doc, paper))
     fields = doc.get("fields")
     if not isinstance(fields, list) or not fields:
         problems.append(f"{where}: fields missing or empty")
@@ -245,42 +192,13 @@ def _lookup(
     where = "integrity: lookup.json"
     if doc.get("format") != "fieldc.lookup/1":
         problems.append(f"{where}: format is {doc.get('format')!r}, expected 'fieldc.lookup/1'")
-    joints = doc.get("joints")
-    arm = m.arm.joints
-    if not isinstance(joints, list) or len(joints) != len(arm):
-        n = len(joints) if isinstance(joints, list) else "no"
-        problems.append(f"{where}: {n} joints, machine.yaml has {len(arm)}")
-        return None
-    counts = []
-    grid_ok = True
-    for k, (doc_j, j) in enumerate(zip(joints, arm, strict=True)):
-        if not isinstance(doc_j, dict):
-            problems.append(f"{where}: joints[{k}] is not an object")
-            return None
-        n = cells_of(j.min_deg, j.max_deg, j.step_deg)
-        counts.append(n)
-        if doc_j.get("name") != j.name:
-            problems.append(
-                f"{where}: joints[{k}].name is {doc_j.get('name')!r}, machine.yaml says {j.name!r}"
-            )
-        for key, want in (("min_deg", j.min_deg), ("max_deg", j.max_deg), ("step_deg", j.step_deg)):
-            if not _same(doc_j.get(key), float(want)):
-                problems.append(
-                    f"{where}: joints[{k}].{key} is {doc_j.get(key)}, machine.yaml says {want:g}"
-                )
-                grid_ok = False
-        if doc_j.get("cells") != n:
-            problems.append(f"{where}: joints[{k}].cells is {doc_j.get('cells')}, the grid has {n}")
-            grid_ok = False
-    sel = doc.get("selection")
-    if sel is not None and sel != m.scanner.selection:
-        problems.append(f"{where}: selection is {sel!r}, machine.yaml says {m.scanner.selection!r}")
+    found = lookup_mismatches(m, doc)
+    problems.extend(f"integrity: {x.file}: {x.text}" for x in found)
+    grid_ok = not any(x.grid for x in found)
+    counts = grid_counts(m)
     outside = doc.get("outside")
     fallback = None
-    if not isinstance(outside, dict) or outside.get("policy") != m.outside:
-        got = outside.get("policy") if isinstance(outside, dict) else outside
-        problems.append(f"{where}: outside.policy is {got!r}, machine.yaml says {m.outside!r}")
-    else:
+    if isinstance(outside, dict) and outside.get("policy") == m.outside:
         fb = outside.get("field")
         if m.outside == "fallback":
             if not isinstance(fb, int) or n_fields is None or not 0 <= fb < n_fields:
@@ -339,7 +257,7 @@ def _inputs(m: Machine, cert: dict, paper: bool, n_fields: int | None, problems:
     if not paper:
         numbers["measurement_error_m"] = ("fields.measurement_error", float(f.measurement_error_m))
     for key, (yaml_key, want) in numbers.items():
-        if not _same(inp.get(key), want):
+        if not same_number(inp.get(key), want):
             problems.append(
                 f"{where}: inputs.{key} is {inp.get(key)}, machine.yaml {yaml_key} is {want:g}"
             )
@@ -361,7 +279,7 @@ def _inputs(m: Machine, cert: dict, paper: bool, n_fields: int | None, problems:
         isinstance(got, list)
         and len(got) == len(speeds)
         and all(
-            (g is None and s is None) or (s is not None and _same(g, s))
+            (g is None and s is None) or (s is not None and same_number(g, s))
             for g, s in zip(got, speeds, strict=True)
         )
     ):

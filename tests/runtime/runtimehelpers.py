@@ -1,6 +1,6 @@
-"""Hand-written build folders for the runtime tests: lookup.json, fields.json and a
-certificate.json with the right sha256s, in the formats of DESIGN section 7. (Helpers;
-the fixtures are in conftest.py.)"""
+"""Hand-written build folders for the runtime tests: a machine.yaml, and lookup.json,
+fields.json and a certificate.json that agree with it, with the right sha256s, in the
+formats of DESIGN section 7. (Helpers; the fixtures are in conftest.py.)"""
 
 from __future__ import annotations
 
@@ -9,6 +9,8 @@ import json
 from pathlib import Path
 
 import numpy as np
+
+from fieldc.catalog import MODELS
 
 # joints as (name, min_deg, max_deg, step_deg): cells = ceil((max - min) / step)
 SMALL_JOINTS = (
@@ -24,6 +26,36 @@ def cell_count(lo: float, hi: float, step: float) -> int:
 
 def sha256(data: bytes) -> str:
     return "sha256:" + hashlib.sha256(data).hexdigest()
+
+
+def machine_yaml(joints, model: str, selection: str, outside: str, n_fields: int) -> str:
+    """A machine description that the lookup and fields of write_folder agree with (the
+    count capped at what the model allows: the runtime, not the machine file, must refuse
+    a lookup with more fields than that)."""
+    limit = MODELS[model].max_fields(selection) or n_fields
+    resolution = "0.3333333333333333" if model == "TiM781" else "0.5"
+    lines = ["name: small", "arm:", "  joints:"]
+    for name, lo, hi, step in joints:
+        lines += [
+            f"    - name: {name}",
+            f"      range: [{lo!r}, {hi!r}]",
+            f"      step: {step!r}",
+            "      link: {length: 1.0, width: 0.2}",
+        ]
+    lines += [
+        "scanner:",
+        f"  model: {model}",
+        "  position: [-0.6, 0.9]",
+        "  rotation: -90",
+        f"  resolution: {resolution}",
+        f"  selection: {selection}",
+        "fields:",
+        f"  count: {min(n_fields, limit)}",
+        "  margin: 0.2",
+        "  measurement_error: 0.06",
+        f"outside: {outside}",
+    ]
+    return "\n".join(lines) + "\n"
 
 
 def write_folder(
@@ -71,8 +103,9 @@ def write_folder(
             "start_deg": -45.0,
             "resolution_deg": resolution_deg,
             "beams": beams,
-            "footprint_deg": resolution_deg,
-            "measurement_error_m": 0.06,
+            # the paper's method (an unproved build) records neither
+            "footprint_deg": resolution_deg if proved else 0.0,
+            "measurement_error_m": 0.06 if proved else 0.0,
         },
         "margin_m": 0.2,
         "fields": [
@@ -83,7 +116,7 @@ def write_folder(
     files = {
         "lookup.json": json.dumps(lookup, indent=1).encode(),
         "fields.json": json.dumps(fields, indent=1).encode(),
-        "machine.yaml": b"name: small\n",
+        "machine.yaml": machine_yaml(joints, model, selection, outside, n_fields).encode(),
     }
     for name, data in files.items():
         (folder / name).write_bytes(data)

@@ -60,7 +60,7 @@ def test_select_outside_fallback(tmp_path):
         (["0", "-60"], "expected 3 joint angles (boom, arm, tool), got 2"),
         (["0", "-60", "0", "1"], "expected 3 joint angles (boom, arm, tool), got 4"),
         ([], "expected 3 joint angles (boom, arm, tool), got 0"),
-        (["0", "ten", "0"], "angle 2 (arm): expected a number of degrees, got 'ten'"),
+        (["0", "ten", "0"], "angle 2 (arm): expected a plain decimal number of degrees, got 'ten'"),
     ],
 )
 def test_select_bad_angles_exit_1_never_a_field(small_folder, angles, message):

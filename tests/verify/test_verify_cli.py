@@ -4,6 +4,7 @@ caught with a message that names them, unreadable folders are bad input."""
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -155,12 +156,14 @@ def test_machine_yaml_broken(small):
 
 
 def test_fields_truncated(small):
+    """A file that does not decode is bad input (exit 1), named with line and column, as
+    for every command that reads the folder (fieldc.outdir.files)."""
     data = (small / "fields.json").read_bytes()
     (small / "fields.json").write_bytes(data[: len(data) // 2])
     code, _, err = run_verify(small)
-    assert code == 3
-    assert "integrity: fields.json: sha256 does not match the certificate" in err
-    assert "not valid JSON (truncated?)" in err
+    assert code == 1
+    where = re.escape(str(small / "fields.json"))
+    assert re.search(rf"{where}:\d+:\d+: not valid JSON \(truncated\?\)", err)
 
 
 def test_distance_beyond_the_model_range(small):
