@@ -28,6 +28,8 @@ MAX_JSON_BYTES = 16 * MiB
 MAX_DEPTH = 32  # fieldc writes at most 5 levels
 MAX_INT = 2**53  # larger integers are not exact as doubles; no build writes one
 _MAX_INT_DIGITS = len(str(MAX_INT))
+_DIGITS_AS_ZERO = bytes.maketrans(b"123456789E", b"000000000e")
+_RISKY = (b"0" * 16, b"e000", b"e+000", b"e-000")
 
 
 def limit_of(name: str) -> int:
@@ -131,6 +133,12 @@ class _Refused(Exception):
         self.message = message
 
 
+def _risky(data: bytes) -> bool:
+    """data holds a run of 16 digits or a 3-digit exponent (in C: bytes.translate)."""
+    flat = data.translate(_DIGITS_AS_ZERO)
+    return any(pattern in flat for pattern in _RISKY)
+
+
 def _parse_int(text: str) -> int:
     digits = text.lstrip("-")
     if len(digits) > _MAX_INT_DIGITS or abs(int(text)) > MAX_INT:
@@ -165,13 +173,12 @@ def parse_json(path: str | os.PathLike[str], data: bytes) -> Any:
     except UnicodeDecodeError as exc:
         line, col = _line_col_of_byte(data, exc.start)
         raise _fail(path, f"not UTF-8 text: byte 0x{data[exc.start]:02x}", line, col) from None
+    # Only a run of 16 digits can make an integer beyond 2**53, and only a 3-digit
+    # exponent (or such a run) a float beyond the doubles: without either, json's own
+    # C number parsing is exact and the hooks (a Python call per number) are skipped.
+    hooks = {"parse_int": _parse_int, "parse_float": _parse_float} if _risky(data) else {}
     try:
-        doc = json.loads(
-            text,
-            parse_int=_parse_int,
-            parse_float=_parse_float,
-            parse_constant=_parse_constant,
-        )
+        doc = json.loads(text, parse_constant=_parse_constant, **hooks)
     except json.JSONDecodeError as exc:
         cut = " (truncated?)" if exc.pos >= len(text.rstrip()) - 1 else ""
         raise _fail(path, f"not valid JSON{cut}: {exc.msg}", exc.lineno, exc.colno) from None
@@ -180,7 +187,9 @@ def parse_json(path: str | os.PathLike[str], data: bytes) -> Any:
     except _Refused as exc:
         at_line, at_col = _line_col_of_literal(text, exc.literal)
         raise _fail(path, exc.message, at_line, at_col) from None
-    if _depth(doc) > MAX_DEPTH:
+    # Nesting needs as many opening brackets: with few in the text (strings included),
+    # the walk is skipped.
+    if text.count("[") + text.count("{") > MAX_DEPTH and _depth(doc) > MAX_DEPTH:
         raise _fail(path, f"nested deeper than {MAX_DEPTH} levels of [ and {{")
     return doc
 
@@ -188,6 +197,9 @@ def parse_json(path: str | os.PathLike[str], data: bytes) -> Any:
 def read_json(path: str | os.PathLike[str], missing: str = "no such file") -> Any:
     """read_regular (with the file's size limit) and parse_json in one."""
     return parse_json(path, read_regular(path, limit_of(Path(path).name), missing))
+
+
+_CONTAINERS = (dict, list)  # what json.loads makes (exact types)
 
 
 def _depth(doc: Any) -> int:
@@ -202,7 +214,7 @@ def _depth(doc: Any) -> int:
         deepest = max(deepest, depth)
         if deepest > MAX_DEPTH:
             return deepest
-        stack.extend((c, depth + 1) for c in children if isinstance(c, (dict, list)))
+        stack += [(c, depth + 1) for c in children if type(c) in _CONTAINERS]
     return deepest
 
 

@@ -12,7 +12,8 @@ atomically (or the file given with --output).
 \b
 Exit codes:
   0  report written
-  1  the folder cannot be read, or --map names no joint of the machine
+  1  the folder cannot be read (a file missing, no regular file, too large, or
+     not decodable; see docs/runtime-input.md), or --map names no joint
   2  usage error
 """
 

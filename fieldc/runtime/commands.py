@@ -13,8 +13,11 @@ import click
 EXIT_CODES = """\b
 Exit codes:
   0  ok (also when the answer is: stop)
-  1  bad input: a missing, changed or malformed build folder, a wrong number of angles,
-     an angle that is not a finite number
+  1  bad input: a missing, changed or malformed build folder (a file that is no
+     regular file, too large or not decodable; a hash that does not match; a lookup
+     grid or scanner that disagrees with machine.yaml), a wrong number of angles, an
+     angle that is no plain decimal number (15_0, Arabic-Indic digits) or not finite
+     (see docs/runtime-input.md)
   2  usage error
   3  the build is not proved (refused unless --allow-unproved)
   4  device or connection failure (monitor)
@@ -44,8 +47,12 @@ def select(outdir: str, angles: tuple[str, ...], as_json: bool, allow_unproved: 
     """Print the field that build folder OUTDIR selects for a pose: one ANGLE per joint,
     degrees, in the machine's joint order (negative angles need no `--`).
 
-    Outside the joint box the answer is `stop` or the fallback field (the build's
-    `outside` policy). NaN, inf and a wrong number of angles are errors (exit 1)."""
+    Angles are plain decimal numbers: an optional sign, digits 0-9, an optional point
+    and exponent (-12.5, .5, 1e-05); not 15_0, not other scripts' digits. Outside the
+    joint box the answer is `stop` or the fallback field (the build's `outside` policy).
+    NaN, inf and a wrong number of angles are errors (exit 1). The folder is read only
+    when its files are regular, within size limits, match the certificate's hashes and
+    agree with its machine.yaml (joint grid, scanner)."""
     from fieldc.runtime.lookup import load, parse_angles
 
     rt = load(outdir, require_proved=not allow_unproved)
@@ -75,7 +82,9 @@ def select(outdir: str, angles: tuple[str, ...], as_json: bool, allow_unproved: 
 def export_c(outdir: str, out_dir: str | None) -> None:
     """Write a dependency-free C99 header and source for build folder OUTDIR: the lookup
     table and `int fieldc_select(const double angles_deg[])` (-1: stop), for controllers
-    that cannot run Python. Compile with any C99 compiler; no libraries needed."""
+    that cannot run Python. Compile with any C99 compiler; no libraries needed. The
+    folder is checked as for select (hashes, and the grid and scanner against its
+    machine.yaml) before anything is written."""
     from fieldc.runtime.export_c import export_c as export
 
     header, source = export(outdir, out_dir)
@@ -125,8 +134,9 @@ def monitor(
     timeout_s: float,
     allow_unproved: bool,
 ) -> None:
-    """Read joint angles from stdin, one pose per line (degrees, separated by spaces or
-    commas), and print for each pose one JSON line: the field the build OUTDIR selects and
+    """Read joint angles from stdin, one pose per line (plain decimal degrees as for
+    select, separated by spaces, tabs or single commas; # starts a comment; at most 4096
+    bytes a line), and print for each pose one JSON line: the field the build OUTDIR selects and
     whether the scanner reports it free or infringed, from the newest LFErec record it
     sent after the pose was read (subscribed at the start, unsubscribed at the end).
     `state` is free, infringed, invalid (the scanner does not evaluate that field),

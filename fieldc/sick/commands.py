@@ -12,7 +12,8 @@ from fieldc.catalog import MODELS
 EXIT_HELP = """\b
 Exit codes:
   0  ok
-  1  bad input (the build folder's files)
+  1  bad input: the build folder's files (missing, no regular file, too large,
+     not decodable; see docs/runtime-input.md)
   2  usage error
   3  the build does not verify: refused
   4  device or connection failure (the scanner is left as it was, the message says so)

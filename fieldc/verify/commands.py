@@ -17,7 +17,9 @@ Writes OUTDIR/verify.json.
 \b
 Exit codes:
   0  every check holds
-  1  the folder cannot be read
+  1  the folder cannot be read: a file missing, no regular file, too large, or
+     not decodable (not UTF-8, not JSON, nested too deep, a number out of range;
+     see docs/runtime-input.md)
   2  usage error
   3  a check failed or the proof is incomplete (the message says which and where)
 """

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
-from runtimehelpers import rewrite, sha256, write_folder
+from runtimehelpers import rewrite, sha256
 
 from fieldc.catalog import MODELS
 from fieldc.cli import main
@@ -84,7 +84,7 @@ def assert_refused(results, expected: str) -> None:
         assert "Traceback" not in err
 
 
-def lookup_with_huge_distance(folder: Path) -> None:
+def fields_with_a_huge_distance(folder: Path) -> None:
     """fields.json with a distance of 10**30 mm, the certificate's hash updated."""
     text = (folder / "fields.json").read_text()
     doc = json.loads(text)
@@ -121,7 +121,7 @@ def test_a_named_pipe_never_hangs_a_command(small_folder):
 
 
 def test_a_huge_integer_is_refused_with_its_line_and_column(small_folder):
-    lookup_with_huge_distance(small_folder)
+    fields_with_a_huge_distance(small_folder)
     results = run_all(small_folder)
     assert_refused(
         results,
