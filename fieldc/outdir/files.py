@@ -176,9 +176,14 @@ def parse_json(path: str | os.PathLike[str], data: bytes) -> Any:
     # Only a run of 16 digits can make an integer beyond 2**53, and only a 3-digit
     # exponent (or such a run) a float beyond the doubles: without either, json's own
     # C number parsing is exact and the hooks (a Python call per number) are skipped.
-    hooks = {"parse_int": _parse_int, "parse_float": _parse_float} if _risky(data) else {}
+    risky = _risky(data)
     try:
-        doc = json.loads(text, parse_constant=_parse_constant, **hooks)
+        doc = json.loads(
+            text,
+            parse_int=_parse_int if risky else None,
+            parse_float=_parse_float if risky else None,
+            parse_constant=_parse_constant,
+        )
     except json.JSONDecodeError as exc:
         cut = " (truncated?)" if exc.pos >= len(text.rstrip()) - 1 else ""
         raise _fail(path, f"not valid JSON{cut}: {exc.msg}", exc.lineno, exc.colno) from None
