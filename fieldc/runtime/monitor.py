@@ -160,19 +160,25 @@ def pose_words(text: str) -> list[str]:
     return _SEPARATOR.split(text)
 
 
+class LongLine(str):
+    """A line longer than MAX_LINE_BYTES: only its beginning, which is no pose."""
+
+
 def input_lines(stream: BinaryIO) -> Iterator[str]:
     """The lines of a byte stream (monitor's stdin) as text, each at most MAX_LINE_BYTES
-    long in memory: a longer line is cut to MAX_LINE_BYTES + 1 bytes (so that run_monitor
-    reports it) and the rest of it skipped. Bytes that are not UTF-8 become U+FFFD, which
-    no number contains."""
+    long in memory: of a longer line only the beginning is kept, as a LongLine (which
+    run_monitor reports), and the rest skipped. Bytes that are not UTF-8 become U+FFFD,
+    which no number contains."""
     while True:
         line = stream.readline(MAX_LINE_BYTES + 1)
         if not line:
             return
-        if len(line) > MAX_LINE_BYTES and not line.endswith(b"\n"):
+        if len(line.rstrip(b"\r\n")) > MAX_LINE_BYTES:
             rest = line
             while rest and not rest.endswith(b"\n"):
                 rest = stream.readline(MAX_LINE_BYTES)
+            yield LongLine(line[:80].decode("utf-8", "replace"))
+            continue
         yield line.decode("utf-8", "replace")
 
 
@@ -222,9 +228,9 @@ def run_monitor(
         link.subscribe()
         poses = _read_ahead(lines, link.idle)
         for line_no, line in enumerate(poses, 1):
-            if len(line.rstrip("\r\n")) > MAX_LINE_BYTES:
+            if isinstance(line, LongLine) or len(line.rstrip("\r\n")) > MAX_LINE_BYTES:
                 record = {"line": line_no, "state": "error", "free": False}
-                record["error"] = f"the line is longer than {MAX_LINE_BYTES} characters"
+                record["error"] = f"the line is longer than {MAX_LINE_BYTES} bytes"
             else:
                 text = line.split("#", 1)[0].strip(" \t\r\n")
                 if not text:

@@ -10,6 +10,7 @@ are plain decimal numbers only, on select's command line and on monitor's stdin.
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import subprocess
@@ -26,7 +27,7 @@ from fieldc.cli import main
 from fieldc.errors import InputError
 from fieldc.outdir.files import MAX_DEPTH, MAX_JSON_BYTES, read_json, read_regular
 from fieldc.runtime import load
-from fieldc.runtime.monitor import run_monitor
+from fieldc.runtime.monitor import LongLine, input_lines, run_monitor
 from fieldc.sick.device import EmulatedScanner
 from fieldc.sick.emulator import Emulator
 from fieldc.sick.fieldvar import encode_field
@@ -301,7 +302,16 @@ def test_monitor_refuses_sloppy_lines(small_folder):
     assert "angle 2 (arm): expected a plain decimal number of degrees, got ''" in out[2]["error"]
     assert "angle 4: expected a plain decimal number of degrees, got ''" in out[3]["error"]
     assert "got '10\\xa0-60'" in out[4]["error"]
-    assert out[5]["error"] == "the line is longer than 4096 characters"
+    assert out[5]["error"] == "the line is longer than 4096 bytes"
+
+
+def test_input_lines_bound_each_line():
+    long_comment = b"10 -60 0 #" + "\u00e9".encode() * 3000  # 6010 bytes, 3010 characters
+    stream = io.BytesIO(b"1" * 1_000_000 + b"\n10 -60 0\n" + long_comment + b"\n\xff 0\r\n")
+    lines = list(input_lines(stream))
+    assert [type(x) for x in lines] == [LongLine, str, LongLine, str]
+    assert lines[1] == "10 -60 0\n" and lines[3] == "\ufffd 0\r\n"
+    assert max(len(x) for x in lines) <= 80
 
 
 def test_monitor_cli_reads_only_plain_numbers_from_stdin(small_folder):
@@ -310,6 +320,7 @@ def test_monitor_cli_reads_only_plain_numbers_from_stdin(small_folder):
     for name, var in plan.writes:
         scanner.variables[name] = encode_field(var)
     stdin = "15_0 -60 0\n\u0661\u0665\u0660 -60 0\n10, -60, 0\n".encode() + b"\xff -60 0\n"
+    stdin += b"9" * 100_000 + b"\n"
     with Emulator(scanner, dialect="b", event_interval_s=0.02) as emu:
         _, port = emu.start_tcp()
         r = CliRunner().invoke(
@@ -320,8 +331,14 @@ def test_monitor_cli_reads_only_plain_numbers_from_stdin(small_folder):
         )
     assert r.exit_code == 1
     recs = [json.loads(line) for line in r.stdout.splitlines()]
-    assert [x["state"] for x in recs] == ["error", "error", "free", "error"]
+    assert [x["state"] for x in recs] == ["error", "error", "free", "error", "error"]
     assert "got '15_0'" in recs[0]["error"] and "ARABIC-INDIC" in recs[1]["error"]
     assert recs[2]["angles_deg"] == [10.0, -60.0, 0.0]
     assert "(bytes there are not UTF-8 text)" in recs[3]["error"]  # no traceback, no number
-    assert "3 input lines held no pose" in r.stderr
+    assert recs[4] == {
+        "line": 5,
+        "state": "error",
+        "free": False,
+        "error": "the line is longer than 4096 bytes",
+    }
+    assert "4 input lines held no pose" in r.stderr
