@@ -70,8 +70,11 @@ def load_machine(path: str | os.PathLike[str]) -> Machine:
     return check_machine_text(text, shown)
 
 
-def check_machine_text(text: str, path: str) -> Machine:
-    """Check the machine description in text; path names it in messages only."""
+def check_machine_text(text: str, path: str, *, look_up_files: bool = True) -> Machine:
+    """Check the machine description in text; path names it in messages only (and
+    relative paths in it start from its folder). look_up_files=False: the files it names
+    (clustering.workload) are not looked up, as for a build folder's copy, whose
+    workload was read at build time and is not beside it."""
     root, problems = load_marked(text, path)
     if root is None:
         what = "empty" if not text.strip() else "only comments"
@@ -85,7 +88,7 @@ def check_machine_text(text: str, path: str) -> Machine:
                 "(a mapping with at least name, arm and scanner)",
             )
         )
-    checker = _Checker(path, os.path.dirname(path))
+    checker = _Checker(path, os.path.dirname(path) if look_up_files else None)
     checker.problems.extend(problems)
     machine = checker.machine(root, text)
     if checker.problems:
@@ -142,9 +145,10 @@ def _byte_line_col(data: bytes, index: int) -> tuple[int, int]:
 class _Checker(Reader):
     """Walks a Marked tree, collecting problems; each check returns clean data or None."""
 
-    def __init__(self, path: str, folder: str):
+    def __init__(self, path: str, folder: str | None):
         super().__init__(path)
-        self.folder = folder  # relative paths in the file (clustering.workload) start here
+        # relative paths in the file (clustering.workload) start here; None: not looked up
+        self.folder = folder
 
     # -- the sections
 
@@ -522,6 +526,8 @@ class _Checker(Reader):
         if not isinstance(v, str) or not v:
             self.add(node, key, f"expected the path of a CSV file, got {got(node)}")
             return None
+        if self.folder is None:
+            return v
         resolved = v if os.path.isabs(v) else os.path.join(self.folder, v)
         if not os.path.isfile(resolved):
             self.add(

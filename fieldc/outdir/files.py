@@ -15,9 +15,12 @@ import os
 import re
 import stat
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from fieldc.errors import InputError, Problem
+
+if TYPE_CHECKING:
+    from fieldc.machine import Machine
 
 MiB = 1024 * 1024
 # lookup.json holds one field index per cell: at most MAX_CELLS (5 million) of them, a few
@@ -236,3 +239,18 @@ def _line_col_of_literal(text: str, literal: str) -> tuple[int | None, int | Non
         return None, None
     before = text[: match.start()]
     return before.count("\n") + 1, match.start() - (before.rfind("\n") + 1) + 1
+
+
+def build_machine(path: str | os.PathLike[str], data: bytes) -> Machine:
+    """The machine of a build folder's machine.yaml, from its bytes as read (and hashed):
+    checked as `fieldc build` checks it, except that the files it names (a workload) are
+    not looked up: they were read at build time and are not copied beside it. Raises
+    InputError with the located problems."""
+    from fieldc.machine import check_machine_text
+
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line, col = _line_col_of_byte(data, exc.start)
+        raise _fail(path, f"not UTF-8 text: byte 0x{data[exc.start]:02x}", line, col) from None
+    return check_machine_text(text, os.fspath(path), look_up_files=False)

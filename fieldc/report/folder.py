@@ -13,7 +13,7 @@ from pathlib import Path
 
 from fieldc.errors import InputError, Problem
 from fieldc.machine import Machine
-from fieldc.outdir.files import limit_of, parse_json, read_regular
+from fieldc.outdir.files import build_machine, limit_of, parse_json, read_regular
 
 REQUIRED = ("machine.yaml", "fields.json", "lookup.json", "certificate.json")
 VERIFY = "verify.json"
@@ -37,8 +37,6 @@ class BuildDocs:
 
 
 def read_build(outdir: Path) -> BuildDocs:
-    from fieldc.machine import load_machine
-
     outdir = Path(outdir)
     if not outdir.is_dir():
         what = "no such folder" if not outdir.exists() else "not a folder"
@@ -61,7 +59,7 @@ def read_build(outdir: Path) -> BuildDocs:
             f"{outdir} again, or delete {VERIFY}"
         )
     return BuildDocs(
-        machine=load_machine(outdir / "machine.yaml"),
+        machine=build_machine(outdir / "machine.yaml", raw["machine.yaml"]),
         fields=docs["fields.json"],
         lookup=docs["lookup.json"],
         certificate=docs["certificate.json"],

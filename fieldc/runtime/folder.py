@@ -443,18 +443,12 @@ def _check_against_certificate(cert_path: Path, cert: dict, policy: str) -> None
 def _check_against_machine(folder: Path, machine_yaml: bytes, docs: dict, paper: bool) -> None:
     """lookup.json's grid, selection and outside policy and fields.json's scanner agree
     with machine.yaml (verify's integrity comparison: fieldc.outdir.agreement)."""
-    from fieldc.machine import check_machine_text
     from fieldc.outdir.agreement import fields_mismatches, lookup_mismatches
+    from fieldc.outdir.files import build_machine
 
     path = folder / "machine.yaml"
     try:
-        text = machine_yaml.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise InputError(
-            Problem(str(path), None, None, "", f"not UTF-8 text (byte {exc.start})")
-        ) from None
-    try:
-        machine = check_machine_text(text, str(path))
+        machine = build_machine(path, machine_yaml)
     except InputError as exc:
         note = "the build's machine.yaml no longer checks; build again"
         rows = [

@@ -15,7 +15,7 @@ from pathlib import Path
 
 from fieldc.errors import InputError
 from fieldc.machine import Machine
-from fieldc.outdir.files import limit_of, parse_json, read_regular
+from fieldc.outdir.files import build_machine, limit_of, parse_json, read_regular
 
 FILES = ("machine.yaml", "fields.json", "lookup.json", "certificate.json")
 
@@ -48,7 +48,7 @@ def read_folder(path: Path) -> Folder:
     raw = {name: read_regular(path / name, limit_of(name)) for name in FILES}
     problems: list[str] = []
     docs = {name: _json(path, name, raw[name], problems) for name in FILES[1:]}
-    machine = _machine(path, problems)
+    machine = _machine(path, raw["machine.yaml"], problems)
     return Folder(
         path=path,
         raw=raw,
@@ -68,11 +68,9 @@ def _json(path: Path, name: str, data: bytes, problems: list[str]) -> dict | Non
     return doc
 
 
-def _machine(path: Path, problems: list[str]) -> Machine | None:
-    from fieldc.machine import load_machine
-
+def _machine(path: Path, data: bytes, problems: list[str]) -> Machine | None:
     try:
-        return load_machine(path / "machine.yaml")
+        return build_machine(path / "machine.yaml", data)
     except InputError as exc:
         for p in exc.problems[:5]:
             problems.append(f"integrity: machine.yaml no longer checks: {p}")

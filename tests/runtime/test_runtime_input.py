@@ -342,3 +342,47 @@ def test_monitor_cli_reads_only_plain_numbers_from_stdin(small_folder):
         "error": "the line is longer than 4096 bytes",
     }
     assert "4 input lines held no pose" in r.stderr
+
+
+WORKLOAD_MACHINE = """\
+name: with_workload
+arm:
+  joints:
+    - name: boom
+      range: [0, 40]
+      step: 10.0
+      link: {length: 1.5, width: 0.3}
+    - name: tool
+      range: [-60, 0]
+      step: 20.0
+      link: {length: 0.8, width: 0.2}
+scanner:
+  model: LMS111
+  position: [-0.6, 0.9]
+  rotation: -90
+  resolution: 0.5
+fields:
+  count: 2
+  margin: 0.1
+  tolerance: 0.2
+clustering:
+  method: refine
+  workload: poses.csv
+"""
+
+
+def test_a_build_with_a_workload_is_read_without_it(tmp_path):
+    """machine.yaml names its workload relative to itself; the build folder's copy has no
+    poses.csv beside it. Checking it against its machine must not look the file up."""
+    (tmp_path / "poses.csv").write_text("boom,tool\n10,-30\n20,-40\n")
+    (tmp_path / "m.yaml").write_text(WORKLOAD_MACHINE)
+    out = tmp_path / "out"
+    r = CliRunner().invoke(main, ["build", str(tmp_path / "m.yaml"), "-o", str(out), "--quiet"])
+    assert r.exit_code == 0, r.output
+    assert not (out / "poses.csv").exists()
+    for args, code in (
+        (["select", str(out), "10", "-30"], 0),
+        (["verify", str(out), "-n", "50"], 0),
+    ):
+        r = CliRunner().invoke(main, args, catch_exceptions=False)
+        assert r.exit_code == code, r.output
