@@ -162,14 +162,10 @@ def fields(state: State, progress: Progress) -> State:
         req = np.vstack([req, req.max(axis=0, keepdims=True)])
         fallback = len(req) - 1
     mm = to_distances_mm(req, error)
-    limit_mm = m.scanner.model.range_max_m * 1000.0
-    if (mm > limit_mm).any():
-        g, i = np.unravel_index(int(np.argmax(mm)), mm.shape)
-        raise InputError(
-            f"{m.source_path}: scanner.model: field {g} needs {mm[g, i] / 1000:.3f} m on "
-            f"beam {i}, beyond the {m.scanner.model.name}'s range of "
-            f"{m.scanner.model.range_max_m:g} m: move the scanner closer to the arm"
-        )
+    if (mm > m.scanner.model.field_range_m * 1000.0).any():
+        from fieldc.fields import range_error
+
+        raise range_error(m, mm, state.kernel, state.grid.centres_deg, state.group, describe_pose)
     warnings = list(state.warnings)
     rmin = m.scanner.model.range_min_m
     if state.near_m < rmin:

@@ -136,8 +136,9 @@ def build_documents(state) -> dict[str, bytes]:
         "machine.yaml": state.source_bytes,
         "fields.json": dumps(fields),
         "lookup.json": dumps(lookup := lookup_doc(state)),
-        "fields.cola": render_cola_file(fields).encode(),
     }
+    if not state.machine.scanner.model.safety_rated:  # no public protocol writes those
+        files["fields.cola"] = render_cola_file(fields).encode()
     hashes = {name: sha256(files[name]) for name in ("machine.yaml", "fields.json", "lookup.json")}
     certificate = certificate_doc(state, hashes)
     files["certificate.json"] = dumps(certificate)

@@ -14,9 +14,15 @@ upload). Two device families:
   field k is in set k // 3 + 1, reported as LFErec field k % 3 + 1.
   telegram: `sWN ActiveFieldSet <u16 set>` (after `sWN FieldSetSelectionMethod 1`).
   inputs: combination k // 3 selects set k // 3 + 1.
+  A TiM781 so offers 48 fields: switching between the 3 fields of one set needs no set
+  change.
   The set numbering is 1-based as in SICK's open-source driver (sick_scan_xd asserts
   1 <= active field set and maps LFErec field i of set s to variable i - 1 + 3 (s - 1));
   no public capture of an ActiveFieldSet write confirms it (?).
+- Certified safety scanners (a third family): monitoring case k + 1 (OS32C: zone set
+  k + 1) holds field k; inputs: combination k on the catalog's `case_inputs` static inputs
+  (`input_levels`), as assigned to that case in the vendor's tool. No LFErec:
+  lferec_field is the case number.
 """
 
 from __future__ import annotations
@@ -63,9 +69,27 @@ class Activation:
 
 
 def input_count(model: ScannerModel) -> int:
-    """Digital inputs needed for the model's input combinations (LMS1xx: 4 -> 2)."""
+    """Digital inputs needed for the model's input combinations (LMS1xx: 4 -> 2; TiM781:
+    16 sets of 3 fields -> 4). A safety scanner's catalog names its static inputs."""
+    if model.safety_rated and model.case_inputs is not None:
+        return model.case_inputs
     combinations = model.max_fields("inputs") or 1
+    combinations = -(-combinations // FIELD_SET_SIZE.get(model.name, 1))
     return max(1, (combinations - 1).bit_length())
+
+
+def input_levels(model: ScannerModel, combination: int) -> tuple[bool, ...]:
+    """The level of each input, input 1 first, for input combination `combination`
+    (0-based). binary: bit i is input i + 1. 4of8 (OS32C zone sets): the combination-th
+    choice of 4 inputs out of 8 that are on, in lexicographic order (?: compare with the
+    manual's zone-set input table)."""
+    n = input_count(model)
+    if model.input_coding == "4of8":
+        from itertools import combinations as choose
+
+        on = list(choose(range(n), n // 2))[combination]
+        return tuple(i in on for i in range(n))
+    return tuple(bool(combination >> i & 1) for i in range(n))
 
 
 def activations(
@@ -105,7 +129,7 @@ def activations(
         if mode == "host":
             out.append(Activation(mode, k, k + 1, lferec))
         elif mode == "inputs":
-            bits = tuple(bool(combination >> i & 1) for i in range(input_count(model)))
+            bits = input_levels(model, combination)
             out.append(Activation(mode, k, combination, lferec, bits))
         else:
             out.append(Activation(mode, k, combination + 1, lferec))

@@ -83,9 +83,10 @@ def upload(
     from fieldc.progress import Progress
     from fieldc.sick.telegrams import render_dry_run
     from fieldc.sick.transport import PortSettings, Transport
-    from fieldc.sick.upload import check_verified, load_plan, upload_build
+    from fieldc.sick.upload import check_verified, load_plan, refuse_safety_scanner, upload_build
 
     folder = Path(outdir)
+    refuse_safety_scanner(folder)
     if not dry_run and not url:
         raise click.UsageError("--port URL is required (or --dry-run)")
     _say(f"verifying {folder} before the upload")
@@ -121,7 +122,12 @@ def _listen(value: str) -> tuple[str, int]:
 @click.option(
     "--pty", "use_pty", is_flag=True, help="Serve on a pseudo-terminal (prints its path)."
 )
-@click.option("--model", type=click.Choice(sorted(MODELS)), default="LMS151", show_default=True)
+@click.option(
+    "--model",
+    type=click.Choice(sorted(n for n, m in MODELS.items() if not m.safety_rated)),
+    default="LMS151",
+    show_default=True,
+)
 @click.option(
     "--state",
     "state_file",

@@ -57,6 +57,26 @@ def load_plan(outdir: Path) -> UploadPlan:
     return plan_upload(doc)
 
 
+def refuse_safety_scanner(outdir: Path) -> None:
+    """InputError (exit 1) when the build is for a certified safety scanner: no public
+    protocol writes safety fields; the vendor's tool verifies and transfers them."""
+    from fieldc.catalog import MODELS
+
+    path = Path(outdir) / "fields.json"
+    try:
+        scanner = json.loads(path.read_text()).get("scanner", {})
+        model = MODELS.get(scanner.get("model")) if isinstance(scanner, dict) else None
+    except (OSError, ValueError, AttributeError):
+        return  # load_plan reports an unreadable fields.json
+    if model is not None and model.safety_rated:
+        raise InputError(
+            f"{path}: scanner.model: the {model.name} is a certified safety scanner; no public "
+            f"protocol writes its safety fields, so fieldc does not upload to it: run "
+            f"`fieldc export {outdir} --format ...` and load the fields with "
+            f"{model.vendor_tool or 'the vendor tool'}, which verifies and transfers them"
+        )
+
+
 def check_verified(outdir: Path, progress=None) -> None:
     """Raise CoverageError (exit 3) unless `fieldc verify` passes on outdir."""
     try:

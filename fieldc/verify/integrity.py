@@ -208,7 +208,7 @@ def _fields(m: Machine, doc: dict, paper: bool, problems: list[str]) -> np.ndarr
             f"selection {sc.selection} ({limit})"
         )
     rows = []
-    max_mm = sc.model.range_max_m * 1000.0
+    max_mm = sc.model.field_range_m * 1000.0  # a safety scanner: its protective range
     ok = True
     for k, f in enumerate(fields):
         d = f.get("distances_mm") if isinstance(f, dict) else None
