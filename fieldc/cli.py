@@ -114,5 +114,10 @@ from fieldc.report.commands import report  # noqa: E402
 
 main.add_command(report)
 
+
+from fieldc.export.commands import export  # noqa: E402
+
+main.add_command(export)
+
 if __name__ == "__main__":  # pragma: no cover
     main()

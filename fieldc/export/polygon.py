@@ -9,8 +9,9 @@ A field's region is the union over beams i with F[i] > 0 of the wedge sectors
 {r <= F[i], |theta - theta_i| <= resolution/2}. The polygon must contain it:
 
 1. Construction. The polygon is a fan from the origin through one vertex on every wedge
-   boundary ray of the field's span (widened by `w` wedges on each side). Vertex b lies at
-   radius max over the beams within w wedges of the boundary of (F[i] + pad) / cos(res/2).
+   boundary ray of the field's span (widened by max(w, 1) wedges on each side, which
+   continue the end beams). Vertex b lies at radius max over the beams within w wedges of
+   the boundary (w = 0: the two beams beside it) of (F[i] + pad) / cos(res/2).
    Within wedge i both of its boundary vertices lie at radius >= R_i = (F[i] + pad) /
    cos(res/2), so the fan triangle (origin, v_b, v_b+1) contains the triangle (origin,
    R_i u_b, R_i u_b+1), whose chord is tangent to the circle of radius F[i] + pad: the arc
@@ -23,9 +24,11 @@ A field's region is the union over beams i with F[i] > 0 of the wedge sectors
    the origin.
 4. Check (`uncovered_beams`): every beam's sector, circumscribed by chords within
    COVER_EXCESS_MM of its arc (so a cut-off arc cannot be missed), must lie in the polygon
-   (shapely). Rounding can graze a cliff between a long and a short beam, so while the
-   check fails the construction is repeated with a larger pad and wider window; after
-   ATTEMPTS the field is refused (an InputError, never a polygon that cuts the region).
+   (shapely). Rounding can graze a cliff between a long and a short beam: a beam the
+   check finds uncovered gets its radius continued over one more wedge each side (up to
+   REPAIRS times), then the construction is repeated with a larger pad and wider window;
+   after ATTEMPTS the field is refused (an InputError, never a polygon that cuts the
+   region).
 
 The area each field gains over its region is reported (polygon area - sector area).
 """
@@ -41,7 +44,8 @@ from fieldc.errors import InputError
 
 FILL_MM = 50.0  # radius given to beams without a field inside a field's span
 COVER_EXCESS_MM = 0.05  # the check's circumscribed chords lie within this of each arc
-ATTEMPTS = ((2.0, 1), (4.0, 2), (8.0, 3), (16.0, 5), (32.0, 8), (64.0, 13))  # (pad mm, w)
+REPAIRS = 6  # local repairs per attempt
+ATTEMPTS = ((1.0, 0), (2.0, 0), (2.0, 1), (4.0, 2), (8.0, 3), (16.0, 5), (32.0, 8), (64.0, 13))  # (pad mm, w)
 
 
 @dataclass(frozen=True)
@@ -96,36 +100,48 @@ def field_polygon(
     if not len(used):
         raise InputError(f"field {index} has no beam with a distance: nothing to export")
     for pad, w in ATTEMPTS:
-        v = _construct(d, used, start_deg, resolution_deg, pad, w)
-        if max_vertices is not None and len(v) > max_vertices:
-            v = reduce_vertices(v, max_vertices)
-            if len(v) > max_vertices:
-                raise InputError(
-                    f"field {index}: cannot bring its polygon to {max_vertices} vertices by "
-                    f"moves that only enlarge it ({len(v)} left)"
+        lift: dict[int, int] = {}
+        for _ in range(REPAIRS):
+            v = _construct(d, used, start_deg, resolution_deg, pad, w, lift)
+            if max_vertices is not None and len(v) > max_vertices:
+                v = reduce_vertices(v, max_vertices)
+                if len(v) > max_vertices:
+                    raise InputError(
+                        f"field {index}: cannot bring its polygon to {max_vertices} vertices "
+                        f"by moves that only enlarge it ({len(v)} left)"
+                    )
+            mm = _round_outward(v)
+            missed = uncovered_beams(mm, d, start_deg, resolution_deg)
+            if not missed and _is_simple(mm):
+                return FieldPolygon(
+                    index=index,
+                    vertices_mm=mm,
+                    sector_area_m2=sector_area_m2(d, resolution_deg),
+                    polygon_area_m2=shoelace_m2(mm),
+                    pad_mm=pad,
                 )
-        mm = _round_outward(v)
-        if len(uncovered_beams(mm, d, start_deg, resolution_deg)) == 0 and _is_simple(mm):
-            return FieldPolygon(
-                index=index,
-                vertices_mm=mm,
-                sector_area_m2=sector_area_m2(d, resolution_deg),
-                polygon_area_m2=shoelace_m2(mm),
-                pad_mm=pad,
-            )
+            if not missed:
+                break
+            for i in missed:  # continue the beam's chord one more wedge each side
+                lift[i] = lift.get(i, 0) + 1
     raise InputError(f"field {index}: no polygon passed the containment check")  # pragma: no cover
 
 
-def _construct(d, used, start_deg, resolution_deg, pad, w) -> np.ndarray:
-    """(n, 2) float64 mm: the fan (module docstring, step 1), vertex 0 the origin."""
+def _construct(d, used, start_deg, resolution_deg, pad, w, lift=None) -> np.ndarray:
+    """(n, 2) float64 mm: the fan (module docstring, step 1), vertex 0 the origin.
+    lift: beam index -> extra wedges over which that beam's radius continues each side
+    (local repairs where rounding grazed a cliff beside it)."""
     h = math.radians(resolution_deg) / 2.0
     first, last = int(used[0]), int(used[-1])
     span = d[first : last + 1].astype(np.float64)
     span = np.where(span > 0, span, FILL_MM)
     radius = (span + pad) / math.cos(h)  # R_i per beam of the span
-    # boundary b (of the widened span) lies between beams first - w + b - 1 and first - w + b
-    n_bound = len(span) + 1 + 2 * w
-    padded = np.concatenate([np.zeros(w), radius, np.zeros(w)])  # beams first-w .. last+w
+    # the span widened by e >= 1 wedges each side, so that no sector's side lies on the
+    # fan's first or last (radial) edge; boundary b lies between beams first - e + b - 1
+    # and first - e + b
+    e = max(w, 1)
+    n_bound = len(span) + 1 + 2 * e
+    padded = np.concatenate([np.zeros(e), radius, np.zeros(e)])  # beams first-e .. last+e
     left = np.concatenate([[0.0], padded])  # beam before each boundary
     right = np.concatenate([padded, [0.0]])  # beam after each boundary
     at = np.maximum(left, right)
@@ -133,7 +149,13 @@ def _construct(d, used, start_deg, resolution_deg, pad, w) -> np.ndarray:
     for k in range(1, w + 1):  # beams within w wedges of the boundary
         window[k:] = np.maximum(window[k:], at[:-k])
         window[:-k] = np.maximum(window[:-k], at[k:])
-    angles = math.radians(start_deg) + (first - w - 0.5 + np.arange(n_bound)) * 2.0 * h
+    for i, extra in (lift or {}).items():
+        b = i - first + e  # boundary before beam i
+        lo, hi = max(0, b - w - extra), min(n_bound, b + 2 + w + extra)
+        window[lo:hi] = np.maximum(window[lo:hi], radius[i - first])
+    window[:e] = np.maximum(window[:e], radius[0])  # the end wedges continue the ends
+    window[-e:] = np.maximum(window[-e:], radius[-1])
+    angles = math.radians(start_deg) + (first - e - 0.5 + np.arange(n_bound)) * 2.0 * h
     fan = np.stack([window * np.cos(angles), window * np.sin(angles)], axis=1)
     return np.vstack([[0.0, 0.0], fan])
 

@@ -12,6 +12,8 @@ Checks, in order:
                  enclosures confirmed by shapely, own subdivision)
   falsification  random continuous poses and every cell corner, exact geometry
   tightness      mean field area / mean exact hull area (DESIGN section 8)
+  export         every OUTDIR/export-*/ (and --export DIR): the manifest's
+                 hashes, and every polygon read back contains its field
 Writes OUTDIR/verify.json.
 
 \b
@@ -34,9 +36,18 @@ Exit codes:
     help="Random continuous poses to falsify with (besides every cell corner).",
 )
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the random poses.")
+@click.option(
+    "--export",
+    "exports",
+    multiple=True,
+    type=click.Path(file_okay=False, exists=True),
+    help="Also check this export folder (fieldc export -o DIR); OUTDIR/export-*/ always.",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON on stdout.")
 @click.option("--quiet", "-q", is_flag=True, help="No summary or progress on stderr.")
-def verify(outdir: str, samples: int, seed: int, as_json: bool, quiet: bool) -> None:
+def verify(
+    outdir: str, samples: int, seed: int, exports: tuple[str, ...], as_json: bool, quiet: bool
+) -> None:
     """Re-check the build in OUTDIR by a route independent of the build's own: integrity,
     a proof with shapely, falsification by exact sampling, and tightness."""
     from pathlib import Path
@@ -47,7 +58,11 @@ def verify(outdir: str, samples: int, seed: int, as_json: bool, quiet: bool) -> 
     from fieldc.verify import verify_build
 
     result = verify_build(
-        Path(outdir), samples=samples, seed=seed, progress=Progress(enabled=not quiet)
+        Path(outdir),
+        samples=samples,
+        seed=seed,
+        progress=Progress(enabled=not quiet),
+        exports=tuple(Path(e) for e in exports),
     )
     if as_json:
         emit_json(result.as_dict())

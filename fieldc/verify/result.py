@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-CHECKS = ("integrity", "proof", "falsification", "tightness")
+CHECKS = ("integrity", "proof", "falsification", "tightness", "export")
 
 
 @dataclass(frozen=True)
@@ -56,6 +56,7 @@ class VerifyResult:
                 if not math.isnan(self.tightness)
                 else ""
             ),
+            "export": _export_note(d.get("export")),
         }
         for name in CHECKS:
             status = self.checks.get(name, "skipped")
@@ -94,3 +95,9 @@ def _falsify_note(f: dict | None) -> str:
         f"{u['random']} of {t['random']} random poses and {u['corners']} of {t['corners']} "
         "cell corners uncovered"
     )
+
+
+def _export_note(e: dict | None) -> str:
+    if not e:
+        return "no export folder"
+    return f"{e['polygons_checked']} polygons in {len(e['folders'])} export folder(s)"

@@ -4,6 +4,7 @@
     2. proof          fieldc.verify.proof       (shapely, own subdivision)
     3. falsification  fieldc.verify.falsify     (random poses, cell corners, exact)
     4. tightness      fieldc.verify.tightness   (DESIGN section 8, informative)
+    5. export         fieldc.verify.export      (every export folder: manifest, polygons)
 
 The falsification runs before the proof (it is cheap) so that a field it already refutes
 is not subdivided further by the proof.
@@ -21,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from fieldc.progress import QUIET, Progress
+from fieldc.verify.export import check_exports
 from fieldc.verify.falsify import falsify
 from fieldc.verify.folder import read_folder
 from fieldc.verify.integrity import check_integrity
@@ -33,7 +35,11 @@ SHOWN = 5  # counterexamples / undecided cells named in problems, per check
 
 
 def verify_build(
-    outdir: Path, samples: int = 10000, seed: int = 0, progress: Progress | None = None
+    outdir: Path,
+    samples: int = 10000,
+    seed: int = 0,
+    progress: Progress | None = None,
+    exports: tuple[Path, ...] = (),
 ) -> VerifyResult:
     progress = progress or QUIET
     outdir = Path(outdir)
@@ -87,6 +93,8 @@ def verify_build(
         cex = list(fal.counterexamples) + list(pr.counterexamples)
         problems += _proof_problems(pr)
         problems += _falsify_problems(fal)
+    checks["export"], found, details["export"] = check_exports(outdir, tuple(exports))
+    problems += found
     details["seconds"]["total"] = round(time.monotonic() - started, 3)
     # tightness is a measure, not a condition
     ok = not problems and all(checks[k] == "ok" for k in ("integrity", "proof", "falsification"))

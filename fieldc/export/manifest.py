@@ -1,0 +1,39 @@
+"""manifest.json of an export folder: what was exported from which build, the frame, each
+field's polygon figures, and the sha256 of every exported file and of the build's
+certificate (and fields.json, lookup.json), so that `fieldc verify` can tell that an export
+belongs to its build and is unchanged."""
+
+from __future__ import annotations
+
+from fieldc import __version__
+from fieldc.emit import dumps, sha256
+from fieldc.export.frame import FRAME, UNITS
+
+FILE = "manifest.json"
+FORMAT = "fieldc.export/1"
+BUILD_FILES = ("certificate.json", "fields.json", "lookup.json")
+
+
+def render(
+    export_format: str,
+    machine: str,
+    model: str,
+    zone: str | None,
+    build_hashes: dict[str, str],
+    fields: list[dict],
+    files: dict[str, bytes],
+) -> bytes:
+    doc = {
+        "format": FORMAT,
+        "tool": f"fieldc {__version__}",
+        "export_format": export_format,
+        "machine": machine,
+        "model": model,
+        "zone": zone,
+        "frame": FRAME,
+        "units": UNITS,
+        "build": {name: build_hashes[name] for name in BUILD_FILES},
+        "fields": fields,
+        "files": {name: sha256(data) for name, data in sorted(files.items())},
+    }
+    return dumps(doc)
