@@ -150,7 +150,6 @@ def paper(state: State, progress: Progress) -> State:
 
 
 def fields(state: State, progress: Progress) -> State:
-    from fieldc.errors import InputError
     from fieldc.fields import to_distances_mm
 
     m = state.machine

@@ -43,8 +43,9 @@ def range_error(machine, distances_mm, kernel, centres_deg, group, describe_pose
     model = sc.model
     limit_m = model.field_range_m
     g, i = (int(x) for x in np.unravel_index(int(np.argmax(distances_mm)), distances_mm.shape))
-    cells = np.flatnonzero(np.asarray(group) == g) if g < int(np.max(group)) + 1 else []
-    cells = cells if len(cells) else np.arange(len(centres_deg))
+    cells: np.ndarray = np.flatnonzero(np.asarray(group) == g)
+    if not len(cells):  # the fallback field: every cell
+        cells = np.arange(len(centres_deg))
     reach = np.asarray(kernel.exact_cells(centres_deg[cells]))[:, i]
     pose = centres_deg[cells[int(np.argmax(reach))]]
     angle = sc.fov_deg[0] + i * float(sc.resolution_deg)

@@ -57,8 +57,8 @@ def read(data: bytes) -> dict[str, list[np.ndarray]]:
         raise ValueError(f"not a readable DXF file ({exc})") from None
     out: dict[str, list[np.ndarray]] = {}
     for e in doc.modelspace().query("LWPOLYLINE"):
-        if not e.closed:
+        if not getattr(e, "closed", False):
             continue
-        pts = np.array([(p[0], p[1]) for p in e.get_points("xy")], dtype=np.float64)
+        pts = np.array([(p[0], p[1]) for p in e.get_points("xy")], dtype=np.float64)  # type: ignore[attr-defined]
         out.setdefault(e.dxf.layer, []).append(pts)
     return out

@@ -76,7 +76,8 @@ def parse(data: bytes, where: str) -> ZoneFile:
         except ValueError:
             raise ValueError(f"{where}:{k}: expected an integer, got {text!r}") from None
         if value not in allowed:
-            raise ValueError(f"{where}:{k}: expected {allowed.start}..{allowed.stop - 1}, got {value}")
+            expected = f"{allowed.start}..{allowed.stop - 1}"
+            raise ValueError(f"{where}:{k}: expected {expected}, got {value}")
         return value
 
     unit = integer(2, lines[1], range(0, 3))

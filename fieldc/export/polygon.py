@@ -45,7 +45,8 @@ from fieldc.errors import InputError
 FILL_MM = 50.0  # radius given to beams without a field inside a field's span
 COVER_EXCESS_MM = 0.05  # the check's circumscribed chords lie within this of each arc
 REPAIRS = 6  # local repairs per attempt
-ATTEMPTS = ((1.0, 0), (2.0, 0), (2.0, 1), (4.0, 2), (8.0, 3), (16.0, 5), (32.0, 8), (64.0, 13))  # (pad mm, w)
+# (pad mm, window w) tried in turn
+ATTEMPTS = ((1.0, 0), (2.0, 0), (2.0, 1), (4.0, 2), (8.0, 3), (16.0, 5), (32.0, 8), (64.0, 13))
 
 
 @dataclass(frozen=True)

@@ -91,7 +91,9 @@ def export_build(
     limit = VERTEX_LIMITS.get(export_format)
     if max_vertices is not None:
         if limit is not None and max_vertices > limit:
-            raise InputError(f"--max-vertices {max_vertices}: {export_format} takes at most {limit}")
+            raise InputError(
+                f"--max-vertices {max_vertices}: {export_format} takes at most {limit}"
+            )
         limit = max_vertices
     polygons = [
         field_polygon(row, start, res, limit, index=k) for k, row in enumerate(build.distances_mm)

@@ -65,7 +65,8 @@ def refuse_safety_scanner(outdir: Path) -> None:
     path = Path(outdir) / "fields.json"
     try:
         scanner = json.loads(path.read_text()).get("scanner", {})
-        model = MODELS.get(scanner.get("model")) if isinstance(scanner, dict) else None
+        name = scanner.get("model") if isinstance(scanner, dict) else None
+        model = MODELS.get(name) if isinstance(name, str) else None
     except (OSError, ValueError, AttributeError):
         return  # load_plan reports an unreadable fields.json
     if model is not None and model.safety_rated:

@@ -72,7 +72,7 @@ def _check_folder(outdir, folder, rows, start, res) -> tuple[list[str], int]:
     if not isinstance(doc, dict) or doc.get("format") != FORMAT:
         return [f"{where}: expected format {FORMAT!r}"], 0
     problems: list[str] = []
-    build = doc.get("build") if isinstance(doc.get("build"), dict) else {}
+    build: dict = doc["build"] if isinstance(doc.get("build"), dict) else {}
     for name in BUILD_FILES:
         try:
             actual = _sha((outdir / name).read_bytes())
@@ -85,7 +85,7 @@ def _check_folder(outdir, folder, rows, start, res) -> tuple[list[str], int]:
                 f"{outdir / name} has {actual[:19]}...: the export belongs to another build "
                 "(export it again)"
             )
-    files = doc.get("files") if isinstance(doc.get("files"), dict) else {}
+    files: dict = doc["files"] if isinstance(doc.get("files"), dict) else {}
     for name, recorded in sorted(files.items()):
         path = folder / name
         if not path.is_file():
@@ -174,8 +174,10 @@ def _read_dxf(path: Path, n_fields: int) -> dict[int, tuple[str, np.ndarray]]:
     out = {}
     for k in range(n_fields):
         layer = f"FIELD_{k:02d}"
-        found = [
-            e for e in doc.modelspace().query("LWPOLYLINE") if e.dxf.layer == layer and e.closed
+        found: list = [
+            e
+            for e in doc.modelspace().query("LWPOLYLINE")
+            if e.dxf.layer == layer and getattr(e, "closed", False)
         ]
         if len(found) != 1:
             raise ValueError(f"{path}: layer {layer}: {len(found)} closed LWPOLYLINEs, expected 1")
@@ -233,7 +235,7 @@ def field_region(distances_mm: np.ndarray, start_deg: float, resolution_deg: flo
 
 
 def _contains(vertices: np.ndarray, distances_mm: np.ndarray, start: float, res: float) -> str:
-    """"" when the polygon contains the field's region, else what is wrong."""
+    """ "" when the polygon contains the field's region, else what is wrong."""
     from shapely.geometry import Polygon
 
     if len(vertices) < 3:
