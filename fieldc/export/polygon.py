@@ -188,7 +188,7 @@ def reduce_vertices(vertices: np.ndarray, max_vertices: int) -> np.ndarray:
         with np.errstate(divide="ignore", invalid="ignore"):
             t = ((c[:, 0] - b[:, 0]) * e2[:, 1] - (c[:, 1] - b[:, 1]) * e2[:, 0]) / den
             s = ((c[:, 0] - b[:, 0]) * e1[:, 1] - (c[:, 1] - b[:, 1]) * e1[:, 0]) / den
-        x = b + t[:, None] * e1
+            x = b + np.where(np.isfinite(t), t, 0.0)[:, None] * e1
         in_order = (_cross(np.zeros_like(b), b, x) >= 0) & (_cross(np.zeros_like(b), x, c) >= 0)
         ok = (turn_b > 0) & (turn_c > 0) & (t >= 0) & (s >= 0) & np.isfinite(t) & in_order
         gains[1] = np.where(ok, 0.5 * np.abs(_cross(b, x, c)), np.inf)
