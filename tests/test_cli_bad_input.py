@@ -37,7 +37,9 @@ def build_bad(tmp_path: Path, name: str, content: bytes | None):
          "'margin'?"),
         ("count: 10 ", "count: ten ", "48:10: fields.count: expected an integer >= 1, got 'ten'"),
         ("model: LMS151", "model: LMS 151", "37:10: scanner.model: expected a known scanner "
-         "model (LMS111, LMS151, LMS511, TiM781), got 'LMS 151'; did you mean 'LMS151'?"),
+         "model (LMS111, LMS151, LMS511, TiM781, OS32C, microScan3-4.0m, "
+         "microScan3-5.5m, microScan3-9.0m, "
+         "nanoScan3, outdoorScan3, S300, PSENscan, RSL400), got 'LMS 151'; did you mean 'LMS151'?"),
         ("name: thor", "name: ../thor", "6:7: name: expected a machine name (letters, digits, "
          "'_' and '-', starting with a letter or '_', at most 64 characters), got '../thor'"),
     ],

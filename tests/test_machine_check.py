@@ -162,7 +162,7 @@ def test_defaults_of_a_minimal_machine():
     [
         # LMS511 offers 0.5: the default; its device angles and its own error
         ("LMS511", Fraction(1, 2), (-5.0, 185.0), "host", 10, 0.064),
-        # TiM781 lacks 0.5 (finest: 1/3) and host (first: inputs); limit 16, default 10
+        # TiM781 lacks 0.5 (finest: 1/3) and host (first: inputs); limit 48, default 10
         ("TiM781", Fraction(1, 3), (-45.0, 225.0), "inputs", 10, 0.060),
     ],
 )
@@ -493,9 +493,13 @@ def test_outline_either_orientation():
     "lines, message",
     [
         ({17: "  model: LMS15"}, "m.yaml:17:10: scanner.model: expected a known scanner model "
-         "(LMS111, LMS151, LMS511, TiM781), got 'LMS15'; did you mean 'LMS151'?"),
+         "(LMS111, LMS151, LMS511, TiM781, OS32C, microScan3-4.0m, "
+         "microScan3-5.5m, microScan3-9.0m, "
+         "nanoScan3, outdoorScan3, S300, PSENscan, RSL400), got 'LMS15'; did you mean 'LMS151'?"),
         ({17: "  model: 151"}, "m.yaml:17:10: scanner.model: expected a known scanner model "
-         "(LMS111, LMS151, LMS511, TiM781), got 151"),
+         "(LMS111, LMS151, LMS511, TiM781, OS32C, microScan3-4.0m, "
+         "microScan3-5.5m, microScan3-9.0m, "
+         "nanoScan3, outdoorScan3, S300, PSENscan, RSL400), got 151"),
         ({19: "  rotation: left"},
          "m.yaml:19:13: scanner.rotation: expected a number, got 'left'"),
         ({21: "  resolution: 0.3"},
@@ -529,7 +533,9 @@ def test_unknown_model_does_not_hide_other_scanner_problems():
     text = edit({17: "  model: XYZ", 19: "  rotation: left"})
     assert problems(text) == [
         "m.yaml:17:10: scanner.model: expected a known scanner model (LMS111, LMS151, LMS511, "
-        "TiM781), got 'XYZ'",
+        "TiM781, OS32C, microScan3-4.0m, "
+        "microScan3-5.5m, microScan3-9.0m, "
+        "nanoScan3, outdoorScan3, S300, PSENscan, RSL400), got 'XYZ'",
         "m.yaml:19:13: scanner.rotation: expected a number, got 'left'",
     ]
 
@@ -607,13 +613,14 @@ def test_fields_rules(lines, message):
 
 
 def test_fields_limit_of_tim781():
+    """16 field sets of 3 fields: 48 fields for a lookup."""
     text = edit({17: "  model: TiM781", 21: "  resolution: 0.3333", 23: "  selection: telegram",
-                 25: "  count: 17"})  # fmt: skip
+                 25: "  count: 49"})  # fmt: skip
     assert problems(text) == [
-        "m.yaml:25:10: fields.count: the TiM781 with selection 'telegram' offers at most 16 "
-        "fields, got 17"
+        "m.yaml:25:10: fields.count: the TiM781 with selection 'telegram' offers at most 48 "
+        "fields, got 49"
     ]
-    assert load(text.replace("count: 17", "count: 16")).fields.count == 16
+    assert load(text.replace("count: 49", "count: 48")).fields.count == 48
 
 
 def test_zero_margin_and_ray_footprint_accepted():

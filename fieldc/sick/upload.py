@@ -74,7 +74,7 @@ def refuse_safety_scanner(outdir: Path) -> None:
             f"{path}: scanner.model: the {model.name} is a certified safety scanner; no public "
             f"protocol writes its safety fields, so fieldc does not upload to it: run "
             f"`fieldc export {outdir} --format ...` and load the fields with "
-            f"{model.vendor_tool or 'the vendor tool'}, which verifies and transfers them"
+            f"the {model.vendor_tool or 'vendor tool'}, which verifies and transfers them"
         )
 
 

@@ -68,8 +68,10 @@ def test_export_of_an_unproved_build(tmp_path):
 @pytest.mark.parametrize(
     "args, message",
     [
-        (["--format", "csv", "--zone", "warning1"], "--zone warning1: only --format os32c has zones"),
-        (["--format", "os32c", "--max-vertices", "700"], "--max-vertices 700: os32c takes at most 677"),
+        (["--format", "csv", "--zone", "warning1"],
+         "--zone warning1: only --format os32c has zones"),
+        (["--format", "os32c", "--max-vertices", "700"],
+         "--max-vertices 700: os32c takes at most 677"),
     ],
 )  # fmt: skip
 def test_export_options_that_do_not_fit(tiny_build, args, message):

@@ -40,8 +40,9 @@ def test_a_shrunken_polygon_is_caught_even_with_a_resealed_manifest(tiny_copy):
     status, problems, _ = check_exports(tiny_copy)
     assert status == "failed"
     assert len(problems) == 1
-    assert "zoneset02_safety.txt: field 1: its polygon does not contain the field's region" in (
-        problems[0]
+    assert (
+        "zoneset02_safety.txt: field 1: its polygon does not contain the field's region"
+        in (problems[0])
     )
 
 
@@ -94,7 +95,10 @@ def test_verify_cli_fails_with_exit_3_on_a_bad_export(tiny_copy):
 def test_verify_cli_checks_an_export_elsewhere(tiny_copy, tmp_path):
     runner = CliRunner()
     out = tmp_path / "elsewhere"
-    assert runner.invoke(main, ["export", str(tiny_copy), "--format", "csv", "-o", str(out)]).exit_code == 0
+    assert (
+        runner.invoke(main, ["export", str(tiny_copy), "--format", "csv", "-o", str(out)]).exit_code
+        == 0
+    )
     (out / "beams.csv").write_text("changed\n")
     result = runner.invoke(main, ["verify", str(tiny_copy), "-n", "20", "-q", "--export", str(out)])
     assert result.exit_code == 3

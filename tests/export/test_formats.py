@@ -113,7 +113,9 @@ def test_csv_vertices_and_beam_table(tiny_build):
     verts = list(csv.DictReader(io.StringIO((folder / "vertices.csv").read_text())))
     gains = {f["index"]: f["gain_m2"] for f in _manifest(folder)["fields"]}
     for k, d in enumerate(rows):
-        pts = np.array([(float(r["x_mm"]), float(r["y_mm"])) for r in verts if r["field"] == str(k)])
+        pts = np.array(
+            [(float(r["x_mm"]), float(r["y_mm"])) for r in verts if r["field"] == str(k)]
+        )
         _assert_holds_field(pts, d, start, res, gains[k])
 
 
