@@ -288,6 +288,8 @@ SAFETY_MODELS: tuple[ScannerModel, ...] = (
         vendor_tool="SICK CDS (Configuration & Diagnostic Software)",
         export_formats=("csv", "dxf", "svg"),
         unconfirmed=(
+            "angle_min_deg",
+            "angle_max_deg",
             "resolutions_deg",
             "range_max_m",
             "protective_range_m",
