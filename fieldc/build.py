@@ -205,6 +205,7 @@ class Summary:
     leaves: int
     seconds: float
     warnings: tuple[str, ...]
+    selection: str = ""  # how the fields are selected, e.g. "inputs (8 static inputs)"
 
     def text(self) -> str:
         tol = (
@@ -219,7 +220,8 @@ class Summary:
             f"  beams in use {self.beams_in_use} of {self.beams}, largest distance "
             f"{self.largest_mm / 1000:.3f} m\n"
             f"  {tol}\n"
-            f"  {self.seconds:.1f} s"
+            + (f"  selection {self.selection}\n" if self.selection else "")
+            + f"  {self.seconds:.1f} s"
         )
 
     def as_dict(self) -> dict:
@@ -261,4 +263,16 @@ def summarise(state: State, seconds: float) -> Summary:
         leaves=int(refined.leaves.sum()) if refined is not None else state.grid.n_cells,
         seconds=seconds,
         warnings=state.warnings,
+        selection=_selection_text(state.machine.scanner),
     )
+
+
+def _selection_text(scanner) -> str:
+    """The selection mode, and for `inputs` how many inputs it takes."""
+    if scanner.selection != "inputs":
+        return scanner.selection
+    from fieldc.runtime.activation import input_count
+
+    n = input_count(scanner.model)
+    coding = ", 4 of 8 on per zone set" if scanner.model.input_coding == "4of8" else ""
+    return f"inputs ({n} static inputs{coding})"

@@ -77,3 +77,15 @@ def test_tim781_has_48_fields_three_per_set():
             assert a.value == (k // 3 + 1 if mode == "telegram" else k // 3)
     with pytest.raises(Exception, match="49 fields, but TiM781 selects at most 48"):
         activations("telegram", m, 49, "lookup.json")
+
+
+def test_the_build_summary_says_how_many_inputs_selection_takes():
+    from fieldc.build import _selection_text
+    from fieldc.machine.model import Scanner
+
+    os32c = Scanner(model=MODELS["OS32C"], position_m=(0.0, 0.0), selection="inputs")
+    assert _selection_text(os32c) == "inputs (8 static inputs, 4 of 8 on per zone set)"
+    lms = Scanner(model=MODELS["LMS111"], position_m=(0.0, 0.0), selection="inputs")
+    assert _selection_text(lms) == "inputs (2 static inputs)"
+    tim = Scanner(model=MODELS["TiM781"], position_m=(0.0, 0.0), selection="telegram")
+    assert _selection_text(tim) == "telegram"

@@ -98,6 +98,12 @@ def plan_upload(fields_doc: dict) -> UploadPlan:
     model = MODELS.get(scanner.get("model"))  # type: ignore[arg-type]
     if model is None:
         raise _problem("scanner.model", f"unknown model {scanner.get('model')!r}")
+    if model.safety_rated:
+        raise _problem(
+            "scanner.model",
+            f"the {model.name} is a certified safety scanner: no public protocol writes its "
+            "fields (use fieldc export)",
+        )
     res_value = scanner.get("resolution_deg")
     resolution = model.match_resolution(res_value) if isinstance(res_value, int | float) else None
     if resolution is None:

@@ -90,7 +90,8 @@ def test_tim781_third_degree_indices():
     ("mutate", "message"),
     [
         (lambda d: d.update(format="x"), "fields.json: format: expected 'fieldc.fields/1'"),
-        (lambda d: d["scanner"].update(model="S300"), "scanner.model: unknown model 'S300'"),
+        (lambda d: d["scanner"].update(model="S3000"), "scanner.model: unknown model 'S3000'"),
+        (lambda d: d["scanner"].update(model="S300"), "the S300 is a certified safety scanner"),
         (lambda d: d["scanner"].update(resolution_deg=0.3), "scanner.resolution_deg: 0.3 is"),
         (lambda d: d["scanner"].update(start_deg=80.1), "scanner.start_deg: 80.1 deg is not"),
         (lambda d: d["scanner"].update(start_deg=-50.0), "scanner.start_deg: -50 deg is not"),
