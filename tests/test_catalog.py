@@ -89,3 +89,11 @@ def test_the_build_summary_says_how_many_inputs_selection_takes():
     assert _selection_text(lms) == "inputs (2 static inputs)"
     tim = Scanner(model=MODELS["TiM781"], position_m=(0.0, 0.0), selection="telegram")
     assert _selection_text(tim) == "telegram"
+
+
+def test_a_safety_scanner_case_is_described_without_lferec():
+    a = activations("inputs", MODELS["S300"], 3, "lookup.json")[2]
+    assert a.describe() == (
+        "set inputs IN1=0 IN2=1 IN3=0 IN4=0 (combination 2), monitoring case 3 "
+        "(the scanner's own outputs)"
+    )

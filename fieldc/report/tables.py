@@ -85,7 +85,11 @@ def inputs_table(
         ),
         (
             "scanner model",
-            f"{sc['model']} (range {model.range_min_m:g} to {model.range_max_m:g} m)",
+            f"{sc['model']} (range {model.range_min_m:g} to {model.range_max_m:g} m)"
+            if not model.safety_rated
+            else f"{sc['model']} (certified safety scanner, protective range "
+            f"{model.figure('protective_range_m')} m; fields go through the "
+            f"{model.vendor_tool} via fieldc export)",
         ),
         (
             "mount",

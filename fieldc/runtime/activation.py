@@ -51,9 +51,14 @@ class Activation:
     value: int
     lferec_field: int
     inputs: tuple[bool, ...] = ()
+    safety: bool = False  # a certified safety scanner: case lferec_field, no LFErec
 
     def describe(self) -> str:
-        read = f"act on LFErec field {self.lferec_field}"
+        read = (
+            f"monitoring case {self.lferec_field} (the scanner's own outputs)"
+            if self.safety
+            else f"act on LFErec field {self.lferec_field}"
+        )
         if self.mode == "host":
             return read
         if self.mode == "inputs":
@@ -130,7 +135,7 @@ def activations(
             out.append(Activation(mode, k, k + 1, lferec))
         elif mode == "inputs":
             bits = input_levels(model, combination)
-            out.append(Activation(mode, k, combination, lferec, bits))
+            out.append(Activation(mode, k, combination, lferec, bits, model.safety_rated))
         else:
             out.append(Activation(mode, k, combination + 1, lferec))
     return tuple(out)
