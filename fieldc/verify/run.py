@@ -93,7 +93,9 @@ def verify_build(
         cex = list(fal.counterexamples) + list(pr.counterexamples)
         problems += _proof_problems(pr)
         problems += _falsify_problems(fal)
-    checks["export"], found, details["export"] = check_exports(outdir, tuple(exports))
+    status, found, export_details = check_exports(outdir, tuple(exports))
+    if status != "none":  # a build without export folders reports as before
+        checks["export"], details["export"] = status, export_details
     problems += found
     details["seconds"]["total"] = round(time.monotonic() - started, 3)
     # tightness is a measure, not a condition
