@@ -150,7 +150,6 @@ def paper(state: State, progress: Progress) -> State:
 
 
 def fields(state: State, progress: Progress) -> State:
-    from fieldc.errors import InputError
     from fieldc.fields import to_distances_mm
 
     m = state.machine
@@ -162,14 +161,10 @@ def fields(state: State, progress: Progress) -> State:
         req = np.vstack([req, req.max(axis=0, keepdims=True)])
         fallback = len(req) - 1
     mm = to_distances_mm(req, error)
-    limit_mm = m.scanner.model.range_max_m * 1000.0
-    if (mm > limit_mm).any():
-        g, i = np.unravel_index(int(np.argmax(mm)), mm.shape)
-        raise InputError(
-            f"{m.source_path}: scanner.model: field {g} needs {mm[g, i] / 1000:.3f} m on "
-            f"beam {i}, beyond the {m.scanner.model.name}'s range of "
-            f"{m.scanner.model.range_max_m:g} m: move the scanner closer to the arm"
-        )
+    if (mm > m.scanner.model.field_range_m * 1000.0).any():
+        from fieldc.fields import range_error
+
+        raise range_error(m, mm, state.kernel, state.grid.centres_deg, state.group, describe_pose)
     warnings = list(state.warnings)
     rmin = m.scanner.model.range_min_m
     if state.near_m < rmin:
@@ -210,6 +205,7 @@ class Summary:
     leaves: int
     seconds: float
     warnings: tuple[str, ...]
+    selection: str = ""  # how the fields are selected, e.g. "inputs (8 static inputs)"
 
     def text(self) -> str:
         tol = (
@@ -224,7 +220,8 @@ class Summary:
             f"  beams in use {self.beams_in_use} of {self.beams}, largest distance "
             f"{self.largest_mm / 1000:.3f} m\n"
             f"  {tol}\n"
-            f"  {self.seconds:.1f} s"
+            + (f"  selection {self.selection}\n" if self.selection else "")
+            + f"  {self.seconds:.1f} s"
         )
 
     def as_dict(self) -> dict:
@@ -266,4 +263,16 @@ def summarise(state: State, seconds: float) -> Summary:
         leaves=int(refined.leaves.sum()) if refined is not None else state.grid.n_cells,
         seconds=seconds,
         warnings=state.warnings,
+        selection=_selection_text(state.machine.scanner),
     )
+
+
+def _selection_text(scanner) -> str:
+    """The selection mode, and for `inputs` how many inputs it takes."""
+    if scanner.selection != "inputs":
+        return scanner.selection
+    from fieldc.runtime.activation import input_count
+
+    n = input_count(scanner.model)
+    coding = ", 4 of 8 on per zone set" if scanner.model.input_coding == "4of8" else ""
+    return f"inputs ({n} static inputs{coding})"
