@@ -3,7 +3,6 @@ atomically (a temporary folder renamed into place, as the build's)."""
 
 from __future__ import annotations
 
-import json
 import os
 import shutil
 import tempfile
@@ -15,6 +14,7 @@ import numpy as np
 from fieldc.errors import InputError, Problem
 from fieldc.export import cases, dxf, manifest, os32c, svg, table
 from fieldc.export.polygon import FieldPolygon, field_polygon
+from fieldc.outdir.files import read_json
 
 FORMATS = ("os32c", "csv", "dxf", "svg")
 VERTEX_LIMITS = {"os32c": os32c.MAX_VERTICES}
@@ -86,7 +86,7 @@ def export_build(
         )
     if zone != "safety" and export_format != "os32c":
         raise InputError(f"--zone {zone}: only --format os32c has zones")
-    scanner = json.loads((outdir / "fields.json").read_bytes())["scanner"]
+    scanner = read_json(outdir / "fields.json")["scanner"]
     start, res = float(scanner["start_deg"]), float(scanner["resolution_deg"])
     limit = VERTEX_LIMITS.get(export_format)
     if max_vertices is not None:

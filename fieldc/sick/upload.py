@@ -15,7 +15,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from fieldc.errors import CoverageError, DeviceError
+from fieldc.errors import CoverageError, DeviceError, InputError
 from fieldc.sick.backup import save_backup
 from fieldc.sick.cola import Telegram
 from fieldc.sick.fieldvar import FieldVariable, decode_field, encode_field, unconfigured
@@ -53,14 +53,16 @@ def refuse_safety_scanner(outdir: Path) -> None:
     """InputError (exit 1) when the build is for a certified safety scanner: no public
     protocol writes safety fields; the vendor's tool verifies and transfers them."""
     from fieldc.catalog import MODELS
+    from fieldc.outdir.files import read_json
 
     path = Path(outdir) / "fields.json"
     try:
-        scanner = json.loads(path.read_text()).get("scanner", {})
-        name = scanner.get("model") if isinstance(scanner, dict) else None
-        model = MODELS.get(name) if isinstance(name, str) else None
-    except (OSError, ValueError, AttributeError):
+        doc = read_json(path, "missing: not a fieldc build?")
+    except InputError:
         return  # load_plan reports an unreadable fields.json
+    scanner = doc.get("scanner", {}) if isinstance(doc, dict) else {}
+    name = scanner.get("model") if isinstance(scanner, dict) else None
+    model = MODELS.get(name) if isinstance(name, str) else None
     if model is not None and model.safety_rated:
         raise InputError(
             f"{path}: scanner.model: the {model.name} is a certified safety scanner; no public "

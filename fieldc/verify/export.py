@@ -18,12 +18,15 @@ This shares nothing with fieldc.export's construction or its own check.
 from __future__ import annotations
 
 import hashlib
-import json
 import math
 from pathlib import Path
 
 import numpy as np
 
+from fieldc.errors import InputError
+from fieldc.outdir.files import limit_of, read_json, read_regular
+
+MAX_EXPORT_BYTES = 64 * 1024 * 1024  # an exported file (a DXF of 48 fields is < 2 MiB)
 ARC_EXCESS_MM = 0.01
 MANIFEST = "manifest.json"
 FORMAT = "fieldc.export/1"
@@ -45,11 +48,11 @@ def check_exports(outdir: Path, extra: tuple[Path, ...] = ()) -> tuple[str, list
     problems: list[str] = []
     checked = 0
     try:
-        fields_doc = json.loads((outdir / "fields.json").read_bytes())
+        fields_doc = read_json(outdir / "fields.json")
         scanner = fields_doc["scanner"]
         start, res = float(scanner["start_deg"]), float(scanner["resolution_deg"])
         rows = [np.asarray(f["distances_mm"], dtype=np.float64) for f in fields_doc["fields"]]
-    except (OSError, ValueError, KeyError, TypeError) as exc:
+    except (InputError, ValueError, KeyError, TypeError) as exc:
         return "failed", [f"export: {outdir / 'fields.json'}: cannot be read ({exc})"], {}
     for folder in folders:
         found, n = _check_folder(outdir, folder, rows, start, res)
@@ -66,8 +69,8 @@ def _sha(data: bytes) -> str:
 def _check_folder(outdir, folder, rows, start, res) -> tuple[list[str], int]:
     where = f"export: {folder / MANIFEST}"
     try:
-        doc = json.loads((folder / MANIFEST).read_bytes())
-    except (OSError, ValueError) as exc:
+        doc = read_json(folder / MANIFEST)
+    except InputError as exc:
         return [f"{where}: cannot be read ({exc})"], 0
     if not isinstance(doc, dict) or doc.get("format") != FORMAT:
         return [f"{where}: expected format {FORMAT!r}"], 0
@@ -75,8 +78,8 @@ def _check_folder(outdir, folder, rows, start, res) -> tuple[list[str], int]:
     build: dict = doc["build"] if isinstance(doc.get("build"), dict) else {}
     for name in BUILD_FILES:
         try:
-            actual = _sha((outdir / name).read_bytes())
-        except OSError:
+            actual = _sha(read_regular(outdir / name, limit_of(name)))
+        except InputError:
             problems.append(f"{where}: {outdir / name} cannot be read")
             continue
         if build.get(name) != actual:
@@ -88,9 +91,12 @@ def _check_folder(outdir, folder, rows, start, res) -> tuple[list[str], int]:
     files: dict = doc["files"] if isinstance(doc.get("files"), dict) else {}
     for name, recorded in sorted(files.items()):
         path = folder / name
-        if not path.is_file():
-            problems.append(f"export: {path}: listed in the manifest but missing")
-        elif _sha(path.read_bytes()) != recorded:
+        try:
+            data = read_regular(path, MAX_EXPORT_BYTES, "listed in the manifest but missing")
+        except InputError as exc:
+            problems.append(f"export: {exc}")
+            continue
+        if _sha(data) != recorded:
             problems.append(
                 f"export: {path}: its sha256 does not match the manifest's: changed after the "
                 "export"
@@ -135,10 +141,11 @@ def _read_polygons(folder: Path, doc: dict, n_fields: int) -> dict[int, tuple[st
 
 
 def _read_bytes(path: Path) -> bytes:
+    """An exported file's bytes: a regular file within the size limit (ValueError else)."""
     try:
-        return path.read_bytes()
-    except OSError:
-        raise ValueError(f"{path}: missing") from None
+        return read_regular(path, MAX_EXPORT_BYTES, "missing")
+    except InputError as exc:
+        raise ValueError(str(exc)) from None
 
 
 def _read_os32c(path: Path, zone_set: int, zone: int) -> np.ndarray:
