@@ -7,10 +7,10 @@ from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
-from conftest import TINY
 
 from fieldc.cli import main
 
+TINY = Path(__file__).parent / "export_tiny.yaml"
 TEXT = TINY.read_text()
 
 
