@@ -90,6 +90,21 @@ def make_pieces(machine: Machine, margin_m: float | None = None) -> Pieces:
     )
 
 
+def reduce_deg(angle_deg: float) -> float:
+    """The same direction within (-180, 180] degrees, exactly (fmod is exact in floats).
+
+    The kernel subtracts the rotation from plane angles (radians) to find a point's beam;
+    with the rotation near 0 that difference keeps ~1e-16 rad, where radians(1e17) would
+    leave nothing (neighbouring floats there are 0.25 rad apart: the beams would land on
+    the wrong angles, and a proof about those beams says nothing about the real ones)."""
+    r = math.fmod(float(angle_deg), 360.0)  # exact: (-360, 360)
+    if r > 180.0:
+        r -= 360.0
+    elif r <= -180.0:
+        r += 360.0
+    return r
+
+
 def make_beams(machine: Machine, footprint: str | None = None) -> Beams:
     sc = machine.scanner
     return Beams(
@@ -97,7 +112,7 @@ def make_beams(machine: Machine, footprint: str | None = None) -> Beams:
         start_rad=math.radians(sc.fov_deg[0]),
         step_rad=math.radians(float(sc.resolution_deg)),
         n=sc.beams,
-        rotation_rad=math.radians(sc.rotation_deg),
+        rotation_rad=math.radians(reduce_deg(sc.rotation_deg)),
         mirror=-1.0 if sc.mirrored else 1.0,
         wedge=(footprint or machine.fields.footprint) == "wedge",
     )

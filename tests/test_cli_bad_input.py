@@ -30,12 +30,14 @@ def build_bad(tmp_path: Path, name: str, content: bytes | None):
 @pytest.mark.parametrize(
     "old, new, message",
     [
-        ("step: 2.0", "step: 0", "14:13: arm.joints[0].step: expected a number > 0, got 0"),
+        ("step: 2.0", "step: 0",
+         "14:13: arm.joints[0].step: expected a number from 0.001 to 720 deg, got 0"),
         ("range: [-20, 70]", "range: [70, -20]",
          "13:14: arm.joints[0].range: min 70 is above max -20"),
         ("  margin: 0.25 ", "  margn: 0.25 ", "49:3: fields.margn: unknown key; did you mean "
          "'margin'?"),
-        ("count: 10 ", "count: ten ", "48:10: fields.count: expected an integer >= 1, got 'ten'"),
+        ("count: 10 ", "count: ten ", "48:10: fields.count: expected an integer >= 1, "
+                                      "got 'ten'"),
         ("model: LMS151", "model: LMS 151", "37:10: scanner.model: expected a known scanner "
          "model (LMS111, LMS151, LMS511, TiM781), got 'LMS 151'; did you mean 'LMS151'?"),
         ("name: thor", "name: ../thor", "6:7: name: expected a machine name (letters, digits, "
@@ -54,7 +56,8 @@ def test_every_problem_listed(tmp_path):
     result, path = build_bad(tmp_path, "bad.yaml", text.encode())
     assert result.exit_code == 1
     assert result.stderr == (
-        f"fieldc: error: {path}:14:13: arm.joints[0].step: expected a number > 0, got 0\n"
+        f"fieldc: error: {path}:14:13: arm.joints[0].step: expected a number from 0.001 to "
+        "720 deg, got 0\n"
         f"{path}:48:10: fields.count: the LMS151 with selection 'host' offers at most 10 "
         "fields, got 11\n"
     )

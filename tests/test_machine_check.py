@@ -249,21 +249,26 @@ def test_unknown_keys_name_the_closest(lines, message):
 @pytest.mark.parametrize(
     "lines, message",
     [
-        ({26: "  margin: true"}, "m.yaml:26:11: fields.margin: expected a number >= 0, got true"),
-        ({7: '      step: "2.0"'}, "m.yaml:7:13: arm.joints[0].step: expected a number > 0, "
-         "got '2.0' (text, not a number: remove the quotes)"),
+        ({26: "  margin: true"}, "m.yaml:26:11: fields.margin: expected a number from 0 to 100 m, "
+                                 "got true"),
+        ({7: '      step: "2.0"'}, "m.yaml:7:13: arm.joints[0].step: expected a number from "
+         "0.001 to 720 deg, got '2.0' (text, not a number: remove the quotes)"),
         ({7: "      step: two"},
-         "m.yaml:7:13: arm.joints[0].step: expected a number > 0, got 'two'"),
-        ({7: "      step:"}, "m.yaml:7:12: arm.joints[0].step: expected a number > 0, "
-         "got nothing"),
+         "m.yaml:7:13: arm.joints[0].step: expected a number from 0.001 to 720 deg, "
+         "got 'two'"),
+        ({7: "      step:"}, "m.yaml:7:12: arm.joints[0].step: expected a number from 0.001 "
+         "to 720 deg, got nothing"),
         ({29: "  tolerance: .inf"},
-         "m.yaml:29:14: fields.tolerance: expected a finite number > 0, got .inf"),
+         "m.yaml:29:14: fields.tolerance: expected a finite number from 0.001 to 1 m, got .inf"),
         ({19: "  rotation: .nan"},
-         "m.yaml:19:13: scanner.rotation: expected a finite number, got .nan"),
+         "m.yaml:19:13: scanner.rotation: expected a finite number from -360 to 360 deg, got .nan"),
         ({19: "  rotation: -.Inf"},
-         "m.yaml:19:13: scanner.rotation: expected a finite number, got -.Inf"),
-        ({25: "  count: ten"}, "m.yaml:25:10: fields.count: expected an integer >= 1, got 'ten'"),
-        ({25: "  count: 2.0"}, "m.yaml:25:10: fields.count: expected an integer >= 1, got 2.0"),
+         "m.yaml:19:13: scanner.rotation: expected a finite number from -360 to 360 deg, "
+         "got -.Inf"),
+        ({25: "  count: ten"}, "m.yaml:25:10: fields.count: expected an integer >= 1, "
+                               "got 'ten'"),
+        ({25: "  count: 2.0"}, "m.yaml:25:10: fields.count: expected an integer >= 1, "
+                               "got 2.0"),
         ({25: "  count: true"}, "m.yaml:25:10: fields.count: expected an integer >= 1, "
          "got true"),
         ({32: "  seed: 1.5"},
@@ -273,7 +278,7 @@ def test_unknown_keys_name_the_closest(lines, message):
         ({18: "  position: -0.9"},
          "m.yaml:18:13: scanner.position: expected [x, y] (2 numbers), got -0.9"),
         ({18: "  position: [-0.9, 'a']"},
-         "m.yaml:18:20: scanner.position[1]: expected a number, got 'a'"),
+         "m.yaml:18:20: scanner.position[1]: expected a number from -100 to 100 m, got 'a'"),
         ({3: "  base: []"}, "m.yaml:3:9: arm.base: expected [x, y] (2 numbers), "
          "got an empty list"),
         ({6: "      range: [-20]"},
@@ -392,17 +397,18 @@ def test_joint_names_unique():
     [
         ({6: "      range: [30, -10]"},
          "m.yaml:6:14: arm.joints[0].range: min 30 is above max -10"),
-        ({7: "      step: 0"}, "m.yaml:7:13: arm.joints[0].step: expected a number > 0, got 0"),
+        ({7: "      step: 0"},
+         "m.yaml:7:13: arm.joints[0].step: expected a number from 0.001 to 720 deg, got 0"),
         ({7: "      step: -2"},
-         "m.yaml:7:13: arm.joints[0].step: expected a number > 0, got -2"),
+         "m.yaml:7:13: arm.joints[0].step: expected a number from 0.001 to 720 deg, got -2"),
         ({7: "      step: 90.5"}, "m.yaml:7:13: arm.joints[0].step: expected a step <= 90 "
          "(the width of range [-20, 70]), got 90.5"),
         ({8: "      max_speed: 0"},
-         "m.yaml:8:18: arm.joints[0].max_speed: expected a number > 0, got 0"),
+         "m.yaml:8:18: arm.joints[0].max_speed: expected a number > 0 and <= 1000 deg/s, got 0"),
         ({9: "      link: {length: 0, width: 0.6}"},
-         "m.yaml:9:22: arm.joints[0].link.length: expected a number > 0, got 0"),
+         "m.yaml:9:22: arm.joints[0].link.length: expected a number > 0 and <= 100 m, got 0"),
         ({9: "      link: {length: 2.9, width: -0.6}"},
-         "m.yaml:9:34: arm.joints[0].link.width: expected a number > 0, got -0.6"),
+         "m.yaml:9:34: arm.joints[0].link.width: expected a number > 0 and <= 100 m, got -0.6"),
         ({9: "      link: {length: 2.9}"},
          "m.yaml:9:13: arm.joints[0].link: the link needs a body: width (a capsule of that "
          "width around the segment from the joint to the next) or outline (a polygon [[x, y], "
@@ -497,7 +503,7 @@ def test_outline_either_orientation():
         ({17: "  model: 151"}, "m.yaml:17:10: scanner.model: expected a known scanner model "
          "(LMS111, LMS151, LMS511, TiM781), got 151"),
         ({19: "  rotation: left"},
-         "m.yaml:19:13: scanner.rotation: expected a number, got 'left'"),
+         "m.yaml:19:13: scanner.rotation: expected a number from -360 to 360 deg, got 'left'"),
         ({21: "  resolution: 0.3"},
          "m.yaml:21:15: scanner.resolution: the LMS151 offers resolutions 0.25, 0.5 deg, "
          "got 0.3"),
@@ -530,7 +536,7 @@ def test_unknown_model_does_not_hide_other_scanner_problems():
     assert problems(text) == [
         "m.yaml:17:10: scanner.model: expected a known scanner model (LMS111, LMS151, LMS511, "
         "TiM781), got 'XYZ'",
-        "m.yaml:19:13: scanner.rotation: expected a number, got 'left'",
+        "m.yaml:19:13: scanner.rotation: expected a number from -360 to 360 deg, got 'left'",
     ]
 
 
@@ -593,13 +599,13 @@ def test_fov_sub_range_and_mirrored():
         ({23: "  selection: inputs", 25: "  count: 5"}, "m.yaml:25:10: fields.count: the LMS151 "
          "with selection 'inputs' offers at most 4 fields, got 5"),
         ({26: "  margin: -0.01"},
-         "m.yaml:26:11: fields.margin: expected a number >= 0, got -0.01"),
+         "m.yaml:26:11: fields.margin: expected a number from 0 to 100 m, got -0.01"),
         ({27: "  measurement_error: -1"},
-         "m.yaml:27:22: fields.measurement_error: expected a number >= 0, got -1"),
+         "m.yaml:27:22: fields.measurement_error: expected a number from 0 to 1 m, got -1"),
         ({28: "  footprint: rays"}, "m.yaml:28:14: fields.footprint: expected 'wedge' or 'ray', "
          "got 'rays'; did you mean 'ray'?"),
         ({29: "  tolerance: 0"},
-         "m.yaml:29:14: fields.tolerance: expected a number > 0, got 0"),
+         "m.yaml:29:14: fields.tolerance: expected a number from 0.001 to 1 m, got 0"),
     ],
 )  # fmt: skip
 def test_fields_rules(lines, message):
@@ -684,7 +690,7 @@ def test_workload_folder_is_not_a_file(tmp_path):
 
 def test_latency_negative():
     assert problems(edit({34: "  latency: -0.1"})) == [
-        "m.yaml:34:12: switching.latency: expected a number >= 0, got -0.1"
+        "m.yaml:34:12: switching.latency: expected a number from 0 to 1 s, got -0.1"
     ]
 
 
@@ -730,23 +736,25 @@ def test_fallback_accepted_with_two_fields():
 # ---------------------------------------------------------------- grid size
 
 
-def single_joint(range_: str, step: str) -> str:
+def two_joints(range_: str, step: str) -> str:
+    """Joint a as given, joint b 1,000 cells of 1/8 deg (steps exact in binary)."""
     return (
         "name: g\narm:\n  joints:\n"
         f"    - {{name: a, range: {range_}, step: {step}, link: {{length: 1, width: 0.1}}}}\n"
+        "    - {name: b, range: [0, 125], step: 0.125, link: {length: 1, width: 0.1}}\n"
         "scanner: {model: LMS151, position: [0, 1]}\n"
     )
 
 
 def test_grid_at_the_limit_is_accepted():
-    m = load(single_joint(f"[0, {MAX_CELLS}]", "1"))
-    assert m.arm.joints[0].max_deg == MAX_CELLS
+    m = load(two_joints("[0, 312.5]", "0.0625"))  # 5,000 x 1,000 cells
+    assert m.arm.joints[0].max_deg == 312.5
 
 
 def test_grid_above_the_limit():
-    assert problems(single_joint(f"[0, {MAX_CELLS + 1}]", "1")) == [
-        "m.yaml:4:5: arm.joints: the joint grid has 5,000,001 cells (a 5,000,001), more than "
-        "the limit of 5,000,000; use larger steps"
+    assert problems(two_joints("[0, 312.5625]", "0.0625")) == [
+        "m.yaml:4:5: arm.joints: the joint grid has 5,001,000 cells (a 5,001 x b 1,000), more "
+        "than the limit of 5,000,000; use larger steps"
     ]
 
 
@@ -767,9 +775,11 @@ def test_grid_counts_a_narrower_last_cell():
     assert MAX_CELLS == 5_000_000
 
 
-def test_grid_wider_than_floats():
-    assert problems(single_joint("[-1.0e308, 1.0e308]", "1.0e-300")) == [
-        "m.yaml:4:5: arm.joints: the joint grid has more than 5,000,000 cells"
+def test_grid_wider_than_floats_is_refused_by_the_angle_bounds():
+    assert problems(two_joints("[-1.0e308, 1.0e308]", "1.0e-300")) == [
+        "m.yaml:4:25: arm.joints[0].range[0]: expected a number from -360 to 360 deg, got -1.0e308",
+        "m.yaml:4:35: arm.joints[0].range[1]: expected a number from -360 to 360 deg, got 1.0e308",
+        "m.yaml:4:51: arm.joints[0].step: expected a number from 0.001 to 720 deg, got 1.0e-300",
     ]
 
 
@@ -818,7 +828,7 @@ def test_problems_are_structured():
         check_machine_text(edit({7: "      step: 0"}), "m.yaml")
     (p,) = info.value.problems
     assert (p.path, p.line, p.col, p.key) == ("m.yaml", 7, 13, "arm.joints[0].step")
-    assert p.message == "expected a number > 0, got 0"
+    assert p.message == "expected a number from 0.001 to 720 deg, got 0"
 
 
 def test_source_text_is_exact_bytes(tmp_path):
@@ -830,7 +840,10 @@ def test_source_text_is_exact_bytes(tmp_path):
     path.write_bytes(edit({7: "      step: 0"}).replace("\n", "\r\n").encode())
     with pytest.raises(InputError) as info:
         load_machine(str(path))
-    assert str(info.value) == f"{path}:7:13: arm.joints[0].step: expected a number > 0, got 0"
+    assert (
+        str(info.value)
+        == f"{path}:7:13: arm.joints[0].step: expected a number from 0.001 to 720 deg, got 0"
+    )
 
 
 def test_numbers_survive_exactly():
@@ -842,18 +855,20 @@ def test_numbers_survive_exactly():
 # ---------------------------------------------------------------- property: valid round trip
 
 FINITE = st.floats(-1e4, 1e4, allow_nan=False, allow_infinity=False)
+ANGLE = st.floats(-360, 360)  # the schema's bounds
+COORD = st.floats(-100, 100)
 
 
 @st.composite
 def valid_joint(draw, index: int):
-    lo, hi = sorted((draw(FINITE), draw(FINITE)))
-    if hi - lo < 1e-6:  # a subnormal width once drew a step of 0 (width / 1000 underflows)
+    lo, hi = sorted((draw(ANGLE), draw(ANGLE)))
+    if hi - lo < 1e-3:  # no step fits: 0.001 deg at least, the width at most
         hi = lo
     width = hi - lo
     if width > 0:
-        step = draw(st.floats(width / 1000, width, allow_nan=False))
+        step = draw(st.floats(max(width / 1000, 1e-3), width, allow_nan=False))
     else:
-        step = draw(st.floats(1e-3, 1e3))
+        step = draw(st.floats(1e-3, 720))
     length = draw(st.floats(1e-3, 100))
     body = draw(st.floats(1e-3, 10))
     return {"name": f"j{index}", "range": [lo, hi], "step": step,
@@ -867,9 +882,9 @@ def test_valid_values_come_back_unchanged(data):
     joints = [data.draw(valid_joint(i)) for i in range(n)]
     doc = {
         "name": "r",
-        "arm": {"joints": joints, "base": [data.draw(FINITE), data.draw(FINITE)]},
-        "scanner": {"model": "LMS511", "position": [data.draw(FINITE), data.draw(FINITE)],
-                    "rotation": data.draw(FINITE)},
+        "arm": {"joints": joints, "base": [data.draw(COORD), data.draw(COORD)]},
+        "scanner": {"model": "LMS511", "position": [data.draw(COORD), data.draw(COORD)],
+                    "rotation": data.draw(ANGLE)},
         "fields": {"margin": data.draw(st.floats(0, 10)), "count": data.draw(st.integers(1, 10))},
     }  # fmt: skip
     text = yaml.safe_dump(doc, sort_keys=False)

@@ -160,7 +160,7 @@ def test_explicit_plain_tags_are_fine():
 def test_explicit_str_tag_makes_text():
     text = VALID.replace("step: 2.0", "step: !!str 2.0")
     assert problems(text) == [
-        "x.yaml:6:13: arm.joints[0].step: expected a number > 0, got '2.0' "
+        "x.yaml:6:13: arm.joints[0].step: expected a number from 0.001 to 720 deg, got '2.0' "
         "(text, not a number: remove the quotes)"
     ]
 

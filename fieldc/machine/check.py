@@ -27,9 +27,8 @@ from fieldc.machine.model import (
     Scanner,
     Switching,
 )
+from fieldc.machine.schema import bound, max_items, spec
 from fieldc.machine.values import (
-    NON_NEGATIVE,
-    POSITIVE,
     Bound,
     Reader,
     fmt,
@@ -43,7 +42,6 @@ MAX_FILE_BYTES = 4 * 1024 * 1024  # a hand-written description is far smaller
 METHODS = ("kmeans", "refine")  # clustering.method
 FOOTPRINTS = ("wedge", "ray")  # fields.footprint
 OUTSIDE = ("stop", "fallback")  # outside
-MAX_SEED = 2**32 - 1  # what numpy / scikit-learn accept as a seed
 GRID_TOLERANCE_DEG = 1e-6  # fov ends within this of the device's beam grid snap onto it
 
 TOP_KEYS = ("name", "arm", "scanner", "fields", "clustering", "switching", "outside")
@@ -194,6 +192,14 @@ class _Checker(Reader):
             source_text=text,
         )
 
+    def bounded(self, node: Marked, key: str) -> float | None:
+        """A number within the schema's bound for key."""
+        return self.number(node, key, bound(key), spec(key).unit)
+
+    def pair(self, node: Marked, key: str, what: str) -> list[float] | None:
+        """Two numbers, each within the schema's bound for key."""
+        return self.numbers(node, key, 2, what, bound(key), spec(key).unit)
+
     def _opt(self, values: dict[str, Marked], key: str, check: Callable[[Marked], Any]) -> Any:
         """check(values[key]) if present, else None (the caller supplies the default)."""
         return check(values[key]) if key in values else None
@@ -202,7 +208,7 @@ class _Checker(Reader):
         m = self.mapping(node, "arm", ARM_KEYS, required=("joints",))
         if m is None:
             return None
-        base = self._opt(m, "base", lambda n: self.numbers(n, "arm.base", 2, "[x, y]"))
+        base = self._opt(m, "base", lambda n: self.pair(n, "arm.base", "[x, y]"))
         if base is None and "base" not in m:
             base = [0.0, 0.0]
         joints = self._opt(m, "joints", self.joints)
@@ -215,6 +221,15 @@ class _Checker(Reader):
             return None
         if not node.is_sequence or not node.value:
             self.add(node, "arm.joints", f"expected a non-empty list of joints, got {got(node)}")
+            return None
+        limit = max_items("arm.joints")
+        if len(node.value) > limit:
+            self.add(
+                node,
+                "arm.joints",
+                f"expected at most {limit} joints, got {len(node.value)} (a planar arm has "
+                "3 to 5; every joint doubles the corners of each cell)",
+            )
             return None
         joints = [self.joint(item, f"arm.joints[{i}]") for i, item in enumerate(node.value)]
         seen: dict[str, int] = {}
@@ -256,11 +271,11 @@ class _Checker(Reader):
         if m is None:
             return None
         name = self._opt(m, "name", lambda n: self.identifier(n, f"{key}.name", "a joint name"))
-        rng = self._opt(m, "range", lambda n: self.numbers(n, f"{key}.range", 2, "[min, max]"))
+        rng = self._opt(m, "range", lambda n: self.pair(n, f"{key}.range", "[min, max]"))
         if rng is not None and rng[0] > rng[1]:
             self.add(m["range"], f"{key}.range", f"min {fmt(rng[0])} is above max {fmt(rng[1])}")
             rng = None
-        step = self._opt(m, "step", lambda n: self.number(n, f"{key}.step", POSITIVE))
+        step = self._opt(m, "step", lambda n: self.bounded(n, f"{key}.step"))
         if step is not None and rng is not None and rng[0] < rng[1] and step > rng[1] - rng[0]:
             width = rng[1] - rng[0]
             self.add(
@@ -270,7 +285,7 @@ class _Checker(Reader):
                 f"[{fmt(rng[0])}, {fmt(rng[1])}]), got {fmt(step)}",
             )
             step = None
-        speed = self._opt(m, "max_speed", lambda n: self.number(n, f"{key}.max_speed", POSITIVE))
+        speed = self._opt(m, "max_speed", lambda n: self.bounded(n, f"{key}.max_speed"))
         link = self._opt(m, "link", lambda n: self.link(n, f"{key}.link"))
         if None in (name, rng, step, link) or ("max_speed" in m and speed is None):
             return None
@@ -287,7 +302,7 @@ class _Checker(Reader):
         m = self.mapping(node, key, LINK_KEYS, required=("length",))
         if m is None:
             return None
-        length = self._opt(m, "length", lambda n: self.number(n, f"{key}.length", POSITIVE))
+        length = self._opt(m, "length", lambda n: self.bounded(n, f"{key}.length"))
         if "width" in m and "outline" in m:
             self.add(
                 m["outline"],
@@ -305,7 +320,7 @@ class _Checker(Reader):
             )
             return None
         if "width" in m:
-            width = self.number(m["width"], f"{key}.width", POSITIVE)
+            width = self.bounded(m["width"], f"{key}.width")
             if length is None or width is None:
                 return None
             return Link(length_m=length, width_m=width)
@@ -322,7 +337,20 @@ class _Checker(Reader):
                 node, key, f"expected a polygon: a list of >= 3 points [x, y], got {got(node)}"
             )
             return None
-        points = [self.numbers(p, f"{key}[{i}]", 2, "[x, y]") for i, p in enumerate(node.value)]
+        limit = max_items(key)
+        if len(node.value) > limit:
+            self.add(
+                node,
+                key,
+                f"expected at most {limit} points, got {len(node.value)} (every edge of an "
+                "outline is bounded on every beam in every cell: simplify the polygon)",
+            )
+            return None
+        within = bound(key)
+        points = [
+            self.numbers(p, f"{key}[{i}]", 2, "[x, y]", within, "m")
+            for i, p in enumerate(node.value)
+        ]
         if any(p is None for p in points):
             return None
         pts = [(p[0], p[1]) for p in points]  # type: ignore[index]
@@ -339,10 +367,8 @@ class _Checker(Reader):
         if m is None:
             return None
         model = self._opt(m, "model", self.model)
-        position = self._opt(
-            m, "position", lambda n: self.numbers(n, "scanner.position", 2, "[x, y]")
-        )
-        rotation = self._opt(m, "rotation", lambda n: self.number(n, "scanner.rotation"))
+        position = self._opt(m, "position", lambda n: self.pair(n, "scanner.position", "[x, y]"))
+        rotation = self._opt(m, "rotation", lambda n: self.bounded(n, "scanner.rotation"))
         if rotation is None and "rotation" not in m:
             rotation = 0.0
         mirrored = self._opt(m, "mirrored", lambda n: self.boolean(n, "scanner.mirrored"))
@@ -394,7 +420,7 @@ class _Checker(Reader):
         return MODELS[v]
 
     def resolution(self, node: Marked, model: ScannerModel) -> Fraction | None:
-        value = self.number(node, "scanner.resolution", POSITIVE)
+        value = self.number(node, "scanner.resolution", Bound(gt=0.0))
         if value is None:
             return None
         exact = model.match_resolution(value)
@@ -459,7 +485,7 @@ class _Checker(Reader):
             return None
         count: int | None = 10 if limit is None else min(10, limit)
         if "count" in m:
-            count = self.integer(m["count"], "fields.count", Bound(ge=1))
+            count = self.integer(m["count"], "fields.count", bound("fields.count"))
             if count is not None and limit is not None and scanner is not None and count > limit:
                 self.add(
                     m["count"],
@@ -468,15 +494,13 @@ class _Checker(Reader):
                     f"most {limit} fields, got {count}",
                 )
                 count = None
-        margin = self._number_or(m, "margin", "fields.margin", NON_NEGATIVE, 0.25)
+        margin = self._number_or(m, "margin", "fields.margin", 0.25)
         error_default = model.error_m if model is not None else FieldsSpec().measurement_error_m
-        error = self._number_or(
-            m, "measurement_error", "fields.measurement_error", NON_NEGATIVE, error_default
-        )
+        error = self._number_or(m, "measurement_error", "fields.measurement_error", error_default)
         footprint: str | None = "wedge"
         if "footprint" in m:
             footprint = self.choice(m["footprint"], "fields.footprint", FOOTPRINTS)
-        tolerance = self._number_or(m, "tolerance", "fields.tolerance", POSITIVE, 0.02)
+        tolerance = self._number_or(m, "tolerance", "fields.tolerance", 0.02)
         parts = (count, margin, error, footprint, tolerance)
         if any(p is None for p in parts):
             return None
@@ -488,10 +512,9 @@ class _Checker(Reader):
             tolerance_m=tolerance,  # type: ignore[arg-type]
         )
 
-    def _number_or(
-        self, m: dict[str, Marked], name: str, key: str, bound: Bound, default: float
-    ) -> float | None:
-        return self.number(m[name], key, bound) if name in m else default
+    def _number_or(self, m: dict[str, Marked], name: str, key: str, default: float) -> float | None:
+        """The number at m[name] within the schema's bound for key, else default."""
+        return self.bounded(m[name], key) if name in m else default
 
     def clustering(self, node: Marked | None) -> Clustering | None:
         m = (
@@ -506,7 +529,7 @@ class _Checker(Reader):
             method = self.choice(m["method"], "clustering.method", METHODS)
         seed: int | None = 0
         if "seed" in m:
-            seed = self.integer(m["seed"], "clustering.seed", Bound(ge=0, le=MAX_SEED))
+            seed = self.integer(m["seed"], "clustering.seed", bound("clustering.seed"))
         workload: str | None = None
         if "workload" in m:
             workload = self.workload(m["workload"])
@@ -540,7 +563,7 @@ class _Checker(Reader):
         )
         if m is None:
             return None
-        latency = self._number_or(m, "latency", "switching.latency", NON_NEGATIVE, 0.0)
+        latency = self._number_or(m, "latency", "switching.latency", 0.0)
         return None if latency is None else Switching(latency_s=latency)
 
     def _need_speeds(self, arm_node: Marked, latency_s: float) -> None:

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from fieldc.catalog import MODELS
 from fieldc.machine.values import Bound
 
 # Physical limits shared by several keys.
@@ -31,6 +32,7 @@ MAX_TOLERANCE_M = 1.0
 MAX_JOINTS = 8  # planar arms have 3-5; the corner arrays grow as 2**joints
 MAX_OUTLINE_POINTS = 64  # a hand-drawn link outline; each point adds pieces to every bound
 MAX_SEED = 2**32 - 1  # what numpy / scikit-learn accept as a seed
+MAX_FIELDS = max(n for m in MODELS.values() for _, n in m.fields_by_selection)  # TiM781: 16
 
 
 @dataclass(frozen=True)
@@ -77,9 +79,9 @@ KEYS: tuple[KeySpec, ...] = (
             "The joint's angle range; joint 0 is absolute, later joints relative to the link "
             "before.", limits=Bound(ge=-MAX_ANGLE_DEG, le=MAX_ANGLE_DEG)),
     KeySpec("arm.joints[].step", "number", "deg", None,
-            f"{MIN_STEP_DEG:g} .. {MAX_ANGLE_DEG:g}, at most the range's width",
+            f"{MIN_STEP_DEG:g} .. {2 * MAX_ANGLE_DEG:g}, at most the range's width",
             "Width of the lookup cells along this joint.",
-            limits=Bound(ge=MIN_STEP_DEG, le=MAX_ANGLE_DEG)),
+            limits=Bound(ge=MIN_STEP_DEG, le=2 * MAX_ANGLE_DEG)),
     KeySpec("arm.joints[].max_speed", "number", "deg/s", "none (required with switching)",
             f"> 0 .. {MAX_SPEED_DEG_S:g}",
             "The joint's top speed; cells widen by max_speed * switching.latency.",
@@ -120,8 +122,9 @@ KEYS: tuple[KeySpec, ...] = (
     KeySpec("fields", "mapping", "", "all defaults", "keys count, margin, ...",
             "The fields to compute."),
     KeySpec("fields.count", "integer", "", "10 (or the model's limit)",
-            "1 .. the model's limit for the selection", "How many fields (groups of poses).",
-            limits=Bound(ge=1)),
+            f"1 .. the model's limit for the selection (at most {MAX_FIELDS})",
+            "How many fields (groups of poses).",
+            limits=Bound(ge=1)),  # the upper bound is the model's, checked with its name
     KeySpec("fields.margin", "number", "m", "0.25", f"0 .. {MAX_MARGIN_M:g}",
             "Clearance added all around the arm's bodies.",
             limits=Bound(ge=0.0, le=MAX_MARGIN_M)),

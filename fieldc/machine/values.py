@@ -145,18 +145,20 @@ class Reader:
                 self.add(node, join_key(key, name), "required key is missing")
         return {k: v for k, v in values.items() if k in allowed}
 
-    def number(self, node: Marked, key: str, bound: Bound = ANY) -> float | None:
+    def number(self, node: Marked, key: str, bound: Bound = ANY, unit: str = "") -> float | None:
+        """A finite number within bound; unit ("m", "deg", ...) is named in messages."""
         if node.bad:
             return None
         v = node.value
+        within = bound.text() + (f" {unit}" if unit and bound.text() else "")
         if not is_number(v):
-            self.add(node, key, f"expected a number{bound.text()}, got {got(node)}{number_hint(v)}")
+            self.add(node, key, f"expected a number{within}, got {got(node)}{number_hint(v)}")
             return None
         if not math.isfinite(v):
-            self.add(node, key, f"expected a finite number{bound.text()}, got {node.text}")
+            self.add(node, key, f"expected a finite number{within}, got {node.text}")
             return None
         if not bound.holds(v):
-            self.add(node, key, f"expected a number{bound.text()}, got {node.text}")
+            self.add(node, key, f"expected a number{within}, got {node.text}")
             return None
         return float(v)
 
@@ -190,14 +192,16 @@ class Reader:
             return None
         return v
 
-    def numbers(self, node: Marked, key: str, n: int, what: str) -> list[float] | None:
-        """A list of exactly n finite numbers, e.g. what='[x, y]'."""
+    def numbers(
+        self, node: Marked, key: str, n: int, what: str, bound: Bound = ANY, unit: str = ""
+    ) -> list[float] | None:
+        """A list of exactly n finite numbers within bound, e.g. what='[x, y]'."""
         if node.bad:
             return None
         if not node.is_sequence or len(node.value) != n:
             self.add(node, key, f"expected {what} ({n} numbers), got {got(node)}")
             return None
-        out = [self.number(item, f"{key}[{i}]") for i, item in enumerate(node.value)]
+        out = [self.number(item, f"{key}[{i}]", bound, unit) for i, item in enumerate(node.value)]
         return None if any(x is None for x in out) else out  # type: ignore[return-value]
 
     def identifier(self, node: Marked, key: str, what: str) -> str | None:
