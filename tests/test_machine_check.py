@@ -306,9 +306,14 @@ def test_yaml12_exponents_are_numbers():
     assert m.fields.tolerance_m == 0.001 and m.fields.margin_m == 0.25
 
 
-def test_yaml_integer_forms_are_integers():
-    m = load(edit({25: "  count: 0x8", 32: "  seed: 1_000"}))
-    assert (m.fields.count, m.clustering.seed) == (8, 1000)
+def test_ambiguous_yaml_integer_forms_are_refused():
+    # YAML 1.1 reads these as 8 and 1000; a reader may not, so they are refused (issue 16)
+    assert problems(edit({25: "  count: 0x8", 32: "  seed: 1_000"})) == [
+        "m.yaml:25:10: fields.count: '0x8' is in another base (read as 8); write the plain "
+        "decimal number",
+        "m.yaml:32:9: clustering.seed: '1_000' has '_' in it, which YAML 1.1 drops (read as "
+        "1000); write the number without '_'",
+    ]
 
 
 # ---------------------------------------------------------------- required keys

@@ -74,9 +74,11 @@ def test_loader_is_a_safe_loader():
 
 
 def test_scalar_values_as_yaml_reads_them():
-    root, _ = load_marked(
+    root, problems = load_marked(
         "a: 1\nb: 1.5\nc: true\nd: ~\ne:\nf: '1'\ng: 1e3\nh: '1e3'\ni: 0x10\n", "x"
     )
+    # 0x10 is refused as ambiguous (another base), the node kept as bad
+    assert [p.key for p in problems] == ["i"]
     values = {k: v.value for k, v in root.value.items()}
     assert values == {
         "a": 1,
@@ -87,7 +89,7 @@ def test_scalar_values_as_yaml_reads_them():
         "f": "1",
         "g": 1000.0,
         "h": "1e3",
-        "i": 16,
+        "i": None,
     }
     assert type(values["g"]) is float
 
@@ -452,3 +454,49 @@ def test_structured_garbage_gives_input_error_or_machine(data):
         elif isinstance(target, list) and target:
             target[data.draw(st.integers(0, len(target) - 1))] = data.draw(VALUES)
     outcome(yaml.safe_dump(doc, sort_keys=False))
+
+
+# ---------------------------------------------------------------- ambiguous YAML 1.1 numbers
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("012", "'012' has a leading zero, which YAML 1.1 reads as octal (10), not 12; write "
+                "the number without leading zeros"),
+        ("-012", "'-012' has a leading zero, which YAML 1.1 reads as octal (-10), not -12; "
+                 "write the number without leading zeros"),
+        ("1_0", "'1_0' has '_' in it, which YAML 1.1 drops (read as 10); write the number "
+                "without '_'"),
+        ("1_000.5", "'1_000.5' has '_' in it, which YAML 1.1 drops (read as 1000.5); write the "
+                    "number without '_'"),
+        ("0x1A", "'0x1A' is in another base (read as 26); write the plain decimal number"),
+        ("0b11", "'0b11' is in another base (read as 3); write the plain decimal number"),
+        ("1:30", "'1:30' is a base-60 number in YAML 1.1 (read as 90), not a time or a pair; "
+                 "write the plain decimal number"),
+        ("!!int 012", "'012' has a leading zero, which YAML 1.1 reads as octal (10), not 12; "
+                      "write the number without leading zeros"),
+    ],
+)  # fmt: skip
+def test_ambiguous_numbers_are_refused(text, message):
+    _, problems = load_marked(f"count: {text}\n", "f.yaml")
+    assert [str(p) for p in problems] == [f"f.yaml:1:8: count: {message}"]
+
+
+@pytest.mark.parametrize(
+    "text, value", [("12", 12), ("+12", 12), ("0", 0), ("-0", 0), ("0.5", 0.5), ("012.5", 12.5),
+                    ("1e-3", 0.001), ("-7", -7), ("10.0", 10.0)]
+)  # fmt: skip
+def test_plain_numbers_are_read(text, value):
+    root, problems = load_marked(f"count: {text}\n", "f.yaml")
+    assert problems == [] and root is not None and root.value["count"].value == value
+
+
+def test_ambiguous_count_in_a_machine_file():
+    text = THOR.replace("count: 10 ", "count: 012")
+    with pytest.raises(InputError) as info:
+        check_machine_text(text, "t.yaml")
+    assert str(info.value).endswith(
+        "fields.count: '012' has a leading zero, which YAML 1.1 reads as octal (10), not 12; "
+        "write the number without leading zeros"
+    )

@@ -126,6 +126,9 @@ class MarkedLoader(yaml.SafeLoader):
             # the YAML text does not fit its tag, e.g. "!!int abc"
             text = node.value if len(node.value) <= 40 else node.value[:37] + "..."
             return self._refuse(node, key, f"{text!r} cannot be read as {_short_tag(tag)}")
+        why = _ambiguous_number(tag, node.value, value)
+        if why:
+            return self._refuse(node, key, why)
         return _at(node, value, text=node.value)
 
     def _key(self, node: yaml.Node, key: str) -> str | None:
@@ -180,6 +183,36 @@ MarkedLoader.add_implicit_resolver(_TAG + "float", _FLOAT_EXP, list("-+012345678
 def _at(node: yaml.Node, value: Any, *, text: str = "", **kw: Any) -> Marked:
     mark = node.start_mark
     return Marked(value, mark.line + 1, mark.column + 1, text=text, **kw)
+
+
+_LEADING_ZERO = re.compile(r"[-+]?0[0-9_]+")
+_BASE_PREFIX = re.compile(r"[-+]?0[xXbBoO]")
+
+
+def _ambiguous_number(tag: str, text: str, value: Any) -> str:
+    """Why a YAML 1.1 number is read otherwise than a reader of the file expects, or ""
+    (a leading zero is octal, '_' is dropped, 0x/0b are other bases, a:b is base 60)."""
+    if tag not in (_TAG + "int", _TAG + "float"):
+        return ""
+    shown = text if len(text) <= 40 else text[:37] + "..."
+    if ":" in text:
+        return (
+            f"'{shown}' is a base-60 number in YAML 1.1 (read as {value}), not a time or a "
+            "pair; write the plain decimal number"
+        )
+    if tag == _TAG + "int" and _BASE_PREFIX.match(text):
+        return f"'{shown}' is in another base (read as {value}); write the plain decimal number"
+    if tag == _TAG + "int" and _LEADING_ZERO.fullmatch(text):
+        return (
+            f"'{shown}' has a leading zero, which YAML 1.1 reads as octal ({value}), not "
+            f"{int(text.replace('_', ''), 10)}; write the number without leading zeros"
+        )
+    if "_" in text:
+        return (
+            f"'{shown}' has '_' in it, which YAML 1.1 drops (read as {value}); write the "
+            "number without '_'"
+        )
+    return ""
 
 
 def _short_tag(tag: str) -> str:
