@@ -181,6 +181,25 @@ def fields(state: State, progress: Progress) -> State:
     return dataclasses.replace(state, distances_mm=mm, fallback=fallback, warnings=tuple(warnings))
 
 
+def selfcheck(state: State, progress: Progress) -> State:
+    """Sampled poses against the final fields by verify's independent evaluator, before
+    anything is certified: a build never claims what its own model got wrong."""
+    from fieldc.selfcheck import self_check
+
+    m = state.machine
+    with progress.stage("self-check") as advance:
+        self_check(
+            m,
+            state.grid.centres_deg,
+            state.grid.halves_deg,
+            state.group,
+            state.distances_mm,
+            lambda p: describe_pose(m, p),
+        )
+        advance(1)
+    return state
+
+
 def emit(state: State, progress: Progress) -> State:
     from fieldc.documents import build_documents
     from fieldc.emit import write_folder
@@ -191,7 +210,7 @@ def emit(state: State, progress: Progress) -> State:
     return dataclasses.replace(state, files=files, out_dir=Path(target))
 
 
-STAGES = (load, grid, geometry, cluster, envelope, refine, fields, emit)
+STAGES = (load, grid, geometry, cluster, envelope, refine, fields, selfcheck, emit)
 PAPER_STAGES = (load, grid, geometry, cluster, paper, fields, emit)
 
 
