@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from fieldc.errors import InputError
 from fieldc.machine import Machine
 from fieldc.progress import QUIET, Progress
 
@@ -63,9 +64,15 @@ def load(state: State, progress: Progress) -> State:
 
 
 def grid(state: State, progress: Progress) -> State:
-    from fieldc.cells import make_grid
+    """The lookup grid, after the memory the build will need is known to fit."""
+    from fieldc.budget import check_budget
+    from fieldc.cells import cells_per_joint, make_grid
 
-    return dataclasses.replace(state, grid=make_grid(state.machine.arm))
+    arm = state.machine.arm
+    check_budget(
+        state.machine, tuple(cells_per_joint(j.min_deg, j.max_deg, j.step_deg) for j in arm.joints)
+    )
+    return dataclasses.replace(state, grid=make_grid(arm))
 
 
 def geometry(state: State, progress: Progress) -> State:
@@ -264,8 +271,22 @@ def build_machine_file(
         out_dir=Path(out_dir) if out_dir else None,
     )
     for stage in PAPER_STAGES if method == "paper" else STAGES:
-        state = stage(state, progress)
+        try:
+            state = stage(state, progress)
+        except InputError as exc:
+            if state.machine is None:
+                raise
+            raise _located(exc, state.machine) from None
     return summarise(state, time.monotonic() - start)
+
+
+def _located(exc: InputError, machine: Machine) -> InputError:
+    """A later stage's problem "key.path: ..." with the key's file:line:col."""
+    from fieldc.machine.locate import locate_message
+
+    return InputError(
+        [locate_message(machine, p) if isinstance(p, str) else p for p in exc.problems]
+    )
 
 
 def summarise(state: State, seconds: float) -> Summary:
