@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from fieldc.errors import InputError
+from fieldc.errors import InputError, Problem
 from fieldc.machine import Machine
 from fieldc.progress import QUIET, Progress
 
@@ -284,9 +284,10 @@ def _located(exc: InputError, machine: Machine) -> InputError:
     """A later stage's problem "key.path: ..." with the key's file:line:col."""
     from fieldc.machine.locate import locate_message
 
-    return InputError(
-        [locate_message(machine, p) if isinstance(p, str) else p for p in exc.problems]
-    )
+    problems: list[Problem | str] = [
+        locate_message(machine, p) if isinstance(p, str) else p for p in exc.problems
+    ]
+    return InputError(problems)  # type: ignore[arg-type]
 
 
 def summarise(state: State, seconds: float) -> Summary:
