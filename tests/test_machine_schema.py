@@ -116,3 +116,14 @@ def test_too_many_outline_points():
         f"s.yaml:4:69: arm.joints[0].link.outline: expected at most {schema.MAX_OUTLINE_POINTS} "
         f"points, got {n}"
     )
+
+
+def test_widening_beyond_90_degrees_is_refused():
+    text = BASE.replace("step: 5,", "step: 5, max_speed: 200,") + "switching: {latency: 0.5}\n"
+    assert _refused(text) == (
+        "s.yaml:4:53: arm.joints[0].max_speed: max_speed * switching.latency is 100 deg, more "
+        "than 90 deg: joint 'a' would turn that far while the fields switch; check max_speed "
+        "(deg/s) and latency (s)"
+    )
+    ok = BASE.replace("step: 5,", "step: 5, max_speed: 180,") + "switching: {latency: 0.5}\n"
+    assert check_machine_text(ok, "s.yaml").arm.joints[0].max_speed_deg_s == 180

@@ -27,7 +27,7 @@ from fieldc.machine.model import (
     Scanner,
     Switching,
 )
-from fieldc.machine.schema import bound, max_items, spec
+from fieldc.machine.schema import MAX_WIDEN_DEG, bound, max_items, spec
 from fieldc.machine.values import (
     Bound,
     Reader,
@@ -173,6 +173,8 @@ class _Checker(Reader):
             )
         if switching is not None and switching.latency_s > 0 and "arm" in top:
             self._need_speeds(top["arm"], switching.latency_s)
+            if arm is not None:
+                self._widening(top["arm"], arm, switching.latency_s)
 
         parts = (name, arm, scanner, fields, clustering, switching, outside)
         if any(p is None for p in parts):
@@ -565,6 +567,22 @@ class _Checker(Reader):
             return None
         latency = self._number_or(m, "latency", "switching.latency", 0.0)
         return None if latency is None else Switching(latency_s=latency)
+
+    def _widening(self, arm_node: Marked, arm: Arm, latency_s: float) -> None:
+        """max_speed * latency: how far a joint may turn while the fields switch; cells
+        widened by more than MAX_WIDEN_DEG hold poses no switch lets the arm reach."""
+        joints = arm_node.value["joints"].value
+        for i, joint in enumerate(arm.joints):
+            speed = joint.max_speed_deg_s
+            if speed is None or speed * latency_s <= MAX_WIDEN_DEG:
+                continue
+            self.add(
+                joints[i].value["max_speed"],
+                f"arm.joints[{i}].max_speed",
+                f"max_speed * switching.latency is {fmt(speed * latency_s)} deg, more than "
+                f"{fmt(MAX_WIDEN_DEG)} deg: joint '{joint.name}' would turn that far while the "
+                "fields switch; check max_speed (deg/s) and latency (s)",
+            )
 
     def _need_speeds(self, arm_node: Marked, latency_s: float) -> None:
         """Each joint needs max_speed when switching takes time (DESIGN section 6)."""

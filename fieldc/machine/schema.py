@@ -25,6 +25,7 @@ MAX_ANGLE_DEG = 360.0  # joint range ends and the scanner's rotation
 MIN_STEP_DEG = 0.001  # a joint's cell width; below any excavator's encoder resolution
 MAX_SPEED_DEG_S = 1000.0  # ~3 turns a second; hydraulic joints turn at 10-60 deg/s
 MAX_LATENCY_S = 1.0  # field switching takes tens of milliseconds
+MAX_WIDEN_DEG = 90.0  # max_speed * latency: how far a joint turns while fields switch
 MAX_MARGIN_M = 100.0
 MAX_ERROR_M = 1.0  # the catalog's models: 0.06 m
 MIN_TOLERANCE_M = 0.001  # fields are whole millimetres
@@ -83,7 +84,7 @@ KEYS: tuple[KeySpec, ...] = (
             "Width of the lookup cells along this joint.",
             limits=Bound(ge=MIN_STEP_DEG, le=2 * MAX_ANGLE_DEG)),
     KeySpec("arm.joints[].max_speed", "number", "deg/s", "none (required with switching)",
-            f"> 0 .. {MAX_SPEED_DEG_S:g}",
+            f"> 0 .. {MAX_SPEED_DEG_S:g}, and max_speed * latency <= {MAX_WIDEN_DEG:g} deg",
             "The joint's top speed; cells widen by max_speed * switching.latency.",
             limits=Bound(gt=0.0, le=MAX_SPEED_DEG_S)),
     KeySpec("arm.joints[].link", "mapping", "", None, "length and one of width, outline",
@@ -148,7 +149,8 @@ KEYS: tuple[KeySpec, ...] = (
             "Recorded joint angles that weight the clustering."),
     KeySpec("switching", "mapping", "", "all defaults", "key latency",
             "What switching fields costs."),
-    KeySpec("switching.latency", "number", "s", "0", f"0 .. {MAX_LATENCY_S:g}",
+    KeySpec("switching.latency", "number", "s", "0",
+            f"0 .. {MAX_LATENCY_S:g}, and max_speed * latency <= {MAX_WIDEN_DEG:g} deg per joint",
             "Time from a pose change to the new field being active.",
             limits=Bound(ge=0.0, le=MAX_LATENCY_S)),
     KeySpec("outside", "choice", "", "stop", "stop or fallback",
