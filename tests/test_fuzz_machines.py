@@ -179,7 +179,8 @@ def dump(doc) -> str:
 LOCATED = re.compile(r"^fieldc: error: (?P<path>[^\n:]+)(:\d+:\d+)?: [a-z_]+[a-z_.\[\]0-9]*: ")
 
 
-def check_one(tmp: Path, text: str) -> None:
+def check_one(tmp: Path, text: str, note=lambda what: None) -> None:
+    """Build text's machine in tmp and check the outcome; note(event) counts outcomes."""
     path = tmp / "m.yaml"
     path.write_text(text, encoding="utf-8")
     out = tmp / "out"
@@ -191,7 +192,7 @@ def check_one(tmp: Path, text: str) -> None:
     )
     assert "Traceback" not in built.stderr, where
     assert built.exit_code in (0, 1, 3), f"exit {built.exit_code}{where}"
-    event(f"build exit {built.exit_code}")
+    note(f"build exit {built.exit_code}")
     if built.exit_code == 1:
         first = built.stderr.splitlines()[0] + " "
         assert LOCATED.match(first), f"not located{where}"
@@ -225,7 +226,7 @@ def test_mutated_machines_are_refused_or_build_and_verify(data, tmp_path_factory
     doc = yaml.safe_load(yaml.safe_dump(BASES[name]))  # a deep copy
     for _ in range(data.draw(st.integers(1, 3))):
         data.draw(mutation(doc))
-    check_one(tmp_path_factory.mktemp("fuzz"), dump(doc))
+    check_one(tmp_path_factory.mktemp("fuzz"), dump(doc), event)
 
 
 @pytest.mark.parametrize("name", sorted(BASES))
