@@ -30,7 +30,8 @@ def test_a_field_beyond_the_protective_range_names_pose_and_beam(tmp_path):
     result = run("build", path, "-o", tmp_path / "out", "-q")
     assert result.exit_code == 1
     msg = result.stderr
-    assert msg.startswith(f"fieldc: error: {path}: scanner.model: field ")
+    line = next(i for i, t in enumerate(far.splitlines(), 1) if t.strip().startswith("model:"))
+    assert msg.startswith(f"fieldc: error: {path}:{line}:10: scanner.model: field ")
     assert " on beam " in msg and "(device angle " in msg
     assert "beyond the OS32C's protective range of 3 m, at the pose lift " in msg
     assert " deg, reach " in msg
