@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV   ?= .venv
 BIN     = $(VENV)/bin
 
-.PHONY: run test lint type bench chromium browser clean
+.PHONY: run test lint type bench docs figures readme-figure chromium browser clean
 
 $(BIN)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -18,11 +18,23 @@ test: $(BIN)/.installed browser
 	$(BIN)/python -m pytest -q
 
 lint: $(BIN)/.installed
-	$(BIN)/ruff check fieldc tests
-	$(BIN)/ruff format --check fieldc tests
+	$(BIN)/ruff check fieldc tests docsgen docs/hooks.py
+	$(BIN)/ruff format --check fieldc tests docsgen docs/hooks.py
 
 type: $(BIN)/.installed
 	$(BIN)/mypy
+
+# The docs site (mkdocs-material, in the dev extra) into site/; nothing is fetched at build
+# time. The generated tables come from the code (docsgen/, run by docs/hooks.py).
+docs: $(BIN)/.installed
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --site-dir site
+
+# The docs' and README's figures (docs/img/*.svg, checked in), drawn by fieldc's report
+# code from fresh builds of machines/paper-3link.yaml. readme-figure is the same target.
+figures: $(BIN)/.installed
+	$(BIN)/python -m docsgen.figures --machine machines/paper-3link.yaml --out docs/img
+
+readme-figure: figures
 
 bench: $(BIN)/.installed
 	$(BIN)/python -m pytest -q -s tests/bench
@@ -39,4 +51,4 @@ browser:
 	  || echo "chromium could not be installed: the report's browser test will be skipped"
 
 clean:
-	rm -rf $(VENV) out
+	rm -rf $(VENV) out site
