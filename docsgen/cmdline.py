@@ -71,8 +71,11 @@ def check_args(args: list[str], *, allow_missing: bool = False) -> str:
         group_ctx = main.make_context("fieldc", list(args), resilient_parsing=True)
     except click.UsageError as exc:
         raise CommandLineError(f"fieldc {' '.join(args)}: {exc.format_message()}") from None
-    rest = list(group_ctx.protected_args if hasattr(group_ctx, "protected_args") else [])
-    rest += list(group_ctx.args)
+    # click keeps the subcommand's name apart from its arguments (8.2+: _protected_args)
+    protected = getattr(group_ctx, "_protected_args", None)
+    if protected is None:  # pragma: no cover (click < 8.2)
+        protected = group_ctx.protected_args
+    rest = [*protected, *group_ctx.args]
     leading = args[: len(args) - len(rest)]
     if any(a not in ("--help", "--version") for a in leading):
         raise CommandLineError(f"fieldc {' '.join(args)}: unknown option {leading[0]!r}")

@@ -117,5 +117,6 @@ def commands_table(reference_page: str = "") -> str:
     rows = ["| command | what it does |", "|---|---|"]
     for name in command_names():
         command, _ = _context(name)
-        rows.append(f"| [`fieldc {name}`]({reference_page}#fieldc-{name}) | {cell(command.get_short_help_str(200))} |")
+        what = cell(command.get_short_help_str(200))
+        rows.append(f"| [`fieldc {name}`]({reference_page}#fieldc-{name}) | {what} |")
     return "\n".join(rows)

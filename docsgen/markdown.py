@@ -83,8 +83,9 @@ class Page:
         return out
 
 
-def read_page(path: Path) -> Page:
-    lines = path.read_text(encoding="utf-8").splitlines()
+def read_page(path: Path, text: str | None = None) -> Page:
+    """The page at path (its text, unless text is given: e.g. with markers expanded)."""
+    lines = (path.read_text(encoding="utf-8") if text is None else text).splitlines()
     blocks: list[Block] = []
     prose: list[tuple[int, str]] = []
     i = 0
@@ -100,7 +101,9 @@ def read_page(path: Path) -> Page:
         marker = _marker_above(lines, i)
         body: list[str] = []
         j = i + 1
-        while j < len(lines) and not re.match(rf"^ *{re.escape(fence[0])}{{{len(fence)},}}\s*$", lines[j]):
+        while j < len(lines) and not re.match(
+            rf"^ *{re.escape(fence[0])}{{{len(fence)},}}\s*$", lines[j]
+        ):
             body.append(lines[j][indent:] if lines[j][:indent].strip() == "" else lines[j])
             j += 1
         if j >= len(lines):
