@@ -78,7 +78,7 @@ def test_documented_required_keys_are_required():
     assert {"name", "arm.joints", "scanner.model", "scanner.position"} <= set(required)
     for path in required:  # leaving it out of a machine that loads fails, naming it
         machine = yaml.safe_load(MINIMAL)
-        *parents, key = path.replace("[i]", ".0").split(".")
+        *parents, key = path.replace("[]", ".0").split(".")
         node = machine
         for p in parents:
             node = node[int(p)] if p.isdigit() else node[p]
