@@ -44,8 +44,9 @@ def _value(param: click.Parameter, ctx: click.Context) -> str:
         return "flag"
     if isinstance(param.type, click.Choice):
         return " \\| ".join(f"`{c}`" for c in param.type.choices)
-    metavar = param.make_metavar(ctx)
-    return f"`{metavar}`"
+    metavar = f"`{param.make_metavar(ctx)}`"
+    describe = getattr(param.type, "_describe_range", None)  # IntRange, FloatRange
+    return f"{metavar} ({cell(describe())})" if callable(describe) else metavar
 
 
 def _default(param: click.Parameter) -> str:

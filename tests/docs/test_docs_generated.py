@@ -150,8 +150,9 @@ def test_a_new_command_appears(monkeypatch):
 
     monkeypatch.setitem(main.commands, "frobnicate", frobnicate)
     assert "## `fieldc frobnicate`" in commands.all_commands()
-    assert "| `--level` | `INTEGER RANGE` | `2` | How much. |" in commands.options_table(
-        "frobnicate"
+    assert (
+        "| `--level` | `INTEGER RANGE` (1&lt;=x&lt;=3) | `2` | How much. |"
+        in commands.options_table("frobnicate")
     )
     assert "[`fieldc frobnicate`](r.md#fieldc-frobnicate)" in commands.commands_table("r.md")
 
