@@ -71,4 +71,6 @@ nav:
       - Selection modes and SOPAS set-up: selection-modes.md
   - Output folder: output-folder.md
   - Benchmark: benchmark.md
-  - Design notes: design.md
+  - Design notes:
+      - Design notes: design.md
+      - Writing these pages: writing-docs.md
