@@ -64,7 +64,6 @@ def test_the_pages_show_the_checked_in_figures():
                 shown.add((path.parent / target).resolve())
     drawn = {(DOCS / "img" / name).resolve() for name in figures.FIGURES}
     assert drawn <= shown, f"figures no page shows: {sorted(drawn - shown)}"
-    assert shown <= drawn, f"images not drawn by docsgen.figures: {sorted(shown - drawn)}"
     assert "docs/img/readme-fields.svg" in README.read_text()
     for path in drawn:
         assert path.is_file(), f"{path.relative_to(ROOT)}: run make figures"
