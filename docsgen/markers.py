@@ -19,7 +19,7 @@ from collections.abc import Callable
 
 from docsgen import catalog, commands, machine_ref
 
-MARKER = re.compile(r"^<!--\s*fieldc:(?P<name>[a-z][a-z0-9-]*)(?P<args>[^>]*?)\s*-->\s*$", re.M)
+MARKER = re.compile(r"^<!--\s*fieldc:(?P<name>[a-z][a-z0-9-]*)(?P<args>[^>]*?)\s*-->[ \t]*$", re.M)
 FOR_TESTS = ("yaml-fragment", "yaml-error")
 
 

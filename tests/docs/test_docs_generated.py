@@ -180,6 +180,12 @@ def test_markers_are_replaced():
     assert "`--method`" in text
 
 
+def test_what_follows_a_marker_stays_apart_from_it():
+    # a table must end before the paragraph or list after the marker's blank line
+    text = expand("<!-- fieldc:catalog -->\n\n- a list after the table\n")
+    assert text.endswith("|\n\n- a list after the table\n")
+
+
 def test_an_unknown_marker_is_an_error():
     with pytest.raises(ValueError, match="unknown marker fieldc:catalogue"):
         expand("<!-- fieldc:catalogue -->\n", "page.md")
