@@ -268,23 +268,26 @@ def _exact_pass(centres, group, n_groups, arm, geo, ub, uc, n_chunks):
 
 @nb.njit(cache=True, parallel=True)
 def _exact_cells(centres, arm, geo, ub, uc, n_chunks):
-    """Exact requirements of every pose: (n, n_beams) float32 metres, NONE = nothing."""
+    """Exact requirements of every pose: (n, n_beams) float32 metres, NONE = nothing;
+    and each pose's status bits (n,) int64."""
     n, n_joints = centres.shape
     n_beams = geo[4]
     res = np.full((n, n_beams), np.float32(NONE))
+    status = np.zeros(n, dtype=np.int64)
     zero = np.zeros(n_joints)
     never = np.full(n_beams, -np.inf)
     for t in nb.prange(n_chunks):
         scratch = _scratch(n_beams, arm[0].shape[0], n_joints)
         buf = scratch[0]
         for k in range(t * n // n_chunks, (t + 1) * n // n_chunks):
-            lo, hi, _, _ = _cell_requirements(
+            lo, hi, st, _ = _cell_requirements(
                 centres[k], zero, False, arm, geo, ub, uc, scratch, never
             )
+            status[k] = st
             for i in range(lo, hi + 1):
                 res[k, i] = buf[i]
                 buf[i] = NONE
-    return res
+    return res, status
 
 
 @nb.njit(cache=True, parallel=True)
@@ -335,6 +338,43 @@ def _bounded_pass(centres, halves, group, n_groups, lower, tol, accept_all, arm,
             for i in range(lo, hi + 1):
                 buf[i] = NONE
     return _reduce(out), reject, split, status
+
+
+@nb.njit(cache=True, parallel=True)
+def _reached(centres, arm, geo, n_chunks):
+    """Beams on which the exact pass could write a requirement for some pose: (n_beams,)
+    bool, the union over poses and in-view pieces of the beam ranges _cell_requirements
+    writes (no per-beam distances: a small share of an exact pass)."""
+    n, n_joints = centres.shape
+    n_beams = geo[4]
+    n_pieces = arm[0].shape[0]
+    marks = np.zeros((n_chunks, n_beams), dtype=np.bool_)
+    zero = np.zeros(n_joints)
+    for t in nb.prange(n_chunks):
+        sc = _scratch(n_beams, n_pieces, n_joints)[3]
+        tx = sc[9, :8]
+        for k in range(t * n // n_chunks, (t + 1) * n // n_chunks):
+            phi, jx, jy, dcum, chords, own = _kinematics(
+                centres[k], zero, False, arm[4], arm[5], sc, n_joints
+            )
+            for s in range(n_pieces):
+                ax, ay, ra, bx, by, rb = piece_capsule(
+                    s, zero, False, arm, phi, jx, jy, dcum, chords, own
+                )
+                _, inside, _ = capsule.setup(ax, ay, ra, bx, by, rb, geo[0], geo[1], tx)
+                if inside:
+                    continue
+                dlo, dhi = capsule.span(ax, ay, ra, bx, by, rb, geo)
+                if not in_view(dlo, dhi, geo):
+                    continue
+                i0, i1 = beam_range(dlo, dhi, geo)
+                for i in range(i0, i1 + 1):
+                    marks[t, i] = True
+    out = np.zeros(n_beams, dtype=np.bool_)
+    for t in range(n_chunks):
+        for i in range(n_beams):
+            out[i] = out[i] or marks[t, i]
+    return out
 
 
 def _n_chunks(n: int) -> int:
@@ -394,6 +434,16 @@ class Kernel:
     def exact_cells(self, centres_deg: np.ndarray) -> np.ndarray:
         """Exact requirement of each pose on each beam: (n, n_beams) float32 metres,
         NONE (-1) where the beam sees nothing. Memory n * n_beams * 4 bytes: chunk it."""
+        return self.exact_cells_status(centres_deg)[0]
+
+    def reached_beams(self, centres_deg: np.ndarray) -> np.ndarray:
+        """The beams exact_cells could give a requirement for some of the poses (n,
+        n_joints) degrees: (k,) int64 ascending, a superset of the beams it does."""
+        c = self._rad(centres_deg)
+        return np.flatnonzero(_reached(c, self.arm, self.geo, _n_chunks(len(c))))
+
+    def exact_cells_status(self, centres_deg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """exact_cells and each pose's status bits: ((n, n_beams) float32, (n,) int64)."""
         c = self._rad(centres_deg)
         return _exact_cells(c, self.arm, self.geo, self.ub, self.uc, _n_chunks(len(c)))
 

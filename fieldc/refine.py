@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba as nb
 import numpy as np
 
 from fieldc.envelope import FOV_OUT, INSIDE, NONE, Kernel
@@ -95,13 +96,72 @@ def refine(
             (corners, np.repeat(g[: len(idx)], len(corners) // len(idx))),
             (c, g),
         ):
-            part_low, st, _, _ = kernel.exact(poses, groups, n_groups)
-            out = np.flatnonzero(st & FOV_OUT)
-            if len(out):
+            # neighbouring cells share corners: each (pose, group) once, the same maxima
+            once = distinct_rows(poses, groups)
+            part_low, st, _, _ = kernel.exact(poses[once], groups[once], n_groups)
+            if (st & FOV_OUT).any():
+                # the message names the poses as the whole array has them
+                _, st, _, _ = kernel.exact(poses, groups, n_groups)
+                out = np.flatnonzero(st & FOV_OUT)
                 raise fov_error(poses[out], st[out], describe_pose)
             np.maximum(lower, part_low, out=lower)
         depth += 1
     return Refined(fields, lower, leaves, depth_limited, depth + 1)
+
+
+def distinct_rows(poses: np.ndarray, groups: np.ndarray) -> np.ndarray:
+    """Indices (ascending) of the first of every distinct (pose, group) row: poses (n,
+    n_joints) float64, groups (n,) int64. Rows are equal when their bits are: the kept
+    rows' per-group maxima are exactly those of all rows."""
+    n = len(poses)
+    if n < 2:
+        return np.arange(n)
+    bits = np.ascontiguousarray(poses, dtype=np.float64).view(np.uint64)
+    g = np.ascontiguousarray(groups, dtype=np.int64).view(np.uint64)
+    key = _row_hash(bits, g)
+    order = np.argsort(key, kind="stable")
+    first = _first_of_equal(order, key, bits, g)
+    return np.sort(order[first])
+
+
+@nb.njit(cache=True)
+def _row_hash(bits, g):
+    out = np.empty(bits.shape[0], dtype=np.uint64)
+    for r in range(bits.shape[0]):
+        h = np.uint64(0x9E3779B97F4A7C15) ^ g[r]
+        for j in range(bits.shape[1]):
+            h ^= bits[r, j]
+            h *= np.uint64(0xBF58476D1CE4E5B9)
+            h ^= h >> np.uint64(31)
+        out[r] = h
+    return out
+
+
+@nb.njit(cache=True)
+def _first_of_equal(order, key, bits, g):
+    """keep[k] for order[k]: not equal (hash and bits) to the row kept before it in its
+    run of equal hashes. A hash collision only keeps a duplicate, never drops a row."""
+    n = order.shape[0]
+    keep = np.ones(n, dtype=np.bool_)
+    start = 0
+    for k in range(1, n):
+        a = order[k]
+        if key[a] != key[order[k - 1]]:
+            start = k
+            continue
+        for q in range(start, k):
+            b = order[q]
+            if not keep[q] or g[a] != g[b]:
+                continue
+            same = True
+            for j in range(bits.shape[1]):
+                if bits[a, j] != bits[b, j]:
+                    same = False
+                    break
+            if same:
+                keep[k] = False
+                break
+    return keep
 
 
 def _corners(c: np.ndarray, h: np.ndarray) -> np.ndarray:

@@ -49,7 +49,13 @@ from fieldc.cluster.blocks import (
     block_levels,
 )
 from fieldc.cluster.kmeans import kmeans_groups, renumber
-from fieldc.cluster.profiles import _beams_in_use, cell_profiles_mm, grid_counts
+from fieldc.cluster.profiles import (
+    _beams_in_use,
+    cell_profiles_mm,
+    corner_profiles,
+    grid_counts,
+    reached_beams,
+)
 from fieldc.cluster.search import local_search, objective
 from fieldc.kinematics import centre_of_mass_m
 
@@ -115,7 +121,9 @@ def refine_groups(
     centres_deg: (n_cells, n_joints) degrees, the lookup grid's centres in C order (other
     poses are clustered on their centre requirements alone, without blocks); weights:
     (n_cells,) > 0 or None for uniform. Returns (n_cells,) int64, groups 0..k-1 all
-    non-empty, k = min(count, n_cells). advance(n, note) receives the progress, 1 in all."""
+    non-empty, k = min(count, n_cells). advance(n, note) receives the progress, 1 in all.
+    Only the beams some pose can reach (profiles.reached_beams) get a column of the
+    profiles, so the largest array of the build is allocated at its final width."""
     n = len(centres_deg)
     w = np.ones(n) if weights is None else np.asarray(weights, dtype=np.float64)
     counts = grid_counts(machine.arm, centres_deg)
@@ -127,17 +135,19 @@ def refine_groups(
     finest = levels[-1]
     n_finest = int(finest.max()) + 1
     # progress: half for the requirements, half for the levels of the search
-    profiles_mm = _beams_in_use(
-        cell_profiles_mm(
-            machine,
-            kernel,
-            centres_deg,
-            counts,
-            finest,
-            n_finest,
-            lambda share, note: advance(share / 2, note),
-        )
+    reached = reached_beams(machine, kernel, counts) if counts is not None else None
+    prof = corner_profiles(
+        machine,
+        kernel,
+        centres_deg,
+        counts,
+        finest,
+        n_finest,
+        lambda share, note: advance(share / 2, note),
+        reached,
     )
+    profiles_mm = _beams_in_use(prof.mm)
+    del prof
     k = max(1, min(count, n))
     com = centre_of_mass_m(machine.arm, centres_deg)
     group = None

@@ -6,6 +6,7 @@ up, uint16; and the columns of the beams in use.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numba as nb
 import numpy as np
@@ -64,9 +65,53 @@ def cell_profiles_mm(
     With block ((n_cells,) int64 in [0, n_blocks), counts given): the maximum over each
     block's cells instead, (n_blocks, n_beams), without the per-cell array. advance(share,
     note), if given, receives the progress, 1 in all."""
+    return corner_profiles(machine, kernel, centres_deg, counts, block, n_blocks, advance).mm
+
+
+@dataclass(frozen=True)
+class Profiles:
+    """mm: (n_items, len(columns)) uint16, the requirement profiles (cell_profiles_mm) on
+    the beams `columns` only: (len(columns),) int64 ascending, a superset of the beams
+    any item reaches (every other column would be 0); in_view: no pose evaluated (the
+    corners, or the centres off the grid) leaves the field of view or reaches the
+    scanner."""
+
+    mm: np.ndarray
+    columns: np.ndarray
+    in_view: bool
+
+
+def corner_profiles(
+    machine,
+    kernel,
+    centres_deg: np.ndarray,
+    counts,
+    block: np.ndarray | None = None,
+    n_blocks: int = 0,
+    advance=None,
+    columns: np.ndarray | None = None,
+) -> Profiles:
+    """cell_profiles_mm on the beams `columns` (default all): the other columns must be
+    0 for every pose (a superset of the beams reached, see reached_beams); a pose that
+    reaches one of them is a bug (AssertionError), never a silent loss."""
     step = advance if advance is not None else (lambda share, note: None)
     error_m = machine.fields.measurement_error_m
-    n_beams = kernel.beams.n
+    n_all = kernel.beams.n
+    cols = np.arange(n_all, dtype=np.int64) if columns is None else np.asarray(columns, np.int64)
+    full = len(cols) == n_all
+    n_beams = len(cols)
+    in_view = [True]
+
+    def requirements_mm(poses: np.ndarray) -> np.ndarray:
+        req, status = kernel.exact_cells_status(poses)
+        if status.any():
+            in_view[0] = False
+        if full:
+            return _to_mm(req, error_m)
+        if _reaches_outside(req, cols):
+            raise AssertionError("a pose reaches a beam outside the columns given")
+        return _to_mm(np.ascontiguousarray(req[:, cols]), error_m)
+
     if block is not None and n_blocks == len(centres_deg):
         if (block == np.arange(n_blocks)).all():
             block = None
@@ -74,9 +119,9 @@ def cell_profiles_mm(
         out = np.empty((len(centres_deg), n_beams), dtype=np.uint16)
         chunk = 16384
         for s in range(0, len(centres_deg), chunk):
-            out[s : s + chunk] = _to_mm(kernel.exact_cells(centres_deg[s : s + chunk]), error_m)
+            out[s : s + chunk] = requirements_mm(centres_deg[s : s + chunk])
             step(min(chunk, len(centres_deg) - s) / len(centres_deg), "requirements")
-        return out
+        return Profiles(out, cols, in_view[0])
     # vertex planes of the first joint, two at a time; then the other joints' corners,
     # one joint at a time (the maximum over a box's corners is separable)
     edges = _edges(machine.arm)
@@ -87,7 +132,7 @@ def cell_profiles_mm(
 
     def plane(a0: float) -> np.ndarray:
         poses = np.hstack([np.full((len(rest_v), 1), a0), rest_v])
-        return _to_mm(kernel.exact_cells(poses), error_m).reshape(*vshape, n_beams)
+        return requirements_mm(poses).reshape(*vshape, n_beams)
 
     if block is None:
         out = np.empty((len(centres_deg), n_beams), dtype=np.uint16)
@@ -110,7 +155,20 @@ def cell_profiles_mm(
             _max_into(out, block[rows], slab.reshape(n_rest, n_beams))
         prev = nxt
         step(1 / counts[0], f"corner requirements {i + 1}/{counts[0]}")
-    return out
+    return Profiles(out, cols, in_view[0])
+
+
+@nb.njit(cache=True)
+def _reaches_outside(req, cols):
+    """Whether some pose of req (n, n_beams) reaches a beam not in cols (ascending)."""
+    keep = np.zeros(req.shape[1], dtype=np.bool_)
+    for c in cols:
+        keep[c] = True
+    for k in range(req.shape[0]):
+        for i in range(req.shape[1]):
+            if not keep[i] and req[k, i] > -1.0:
+                return True
+    return False
 
 
 @nb.njit(cache=True)
@@ -159,3 +217,13 @@ def _compact_columns(flat, width, used):
         dst = c * k
         for r in range(k):
             flat[dst + r] = flat[src + used[r]]
+
+
+def reached_beams(machine, kernel, counts) -> np.ndarray:
+    """The beams some corner of the joint grid (counts cells per joint) can reach: (k,)
+    int64 ascending, a superset of the columns of the corner profiles that are not 0
+    (Kernel.reached_beams over every vertex of the grid: beam ranges only, no distances)."""
+    edges = _edges(machine.arm)
+    mesh = np.meshgrid(*edges, indexing="ij")
+    vertices = np.stack([m.ravel() for m in mesh], axis=1)
+    return kernel.reached_beams(vertices)
