@@ -110,7 +110,8 @@ def _render(m, fields_doc, lookup_doc, certificate_doc, verify_doc, hashes, pair
 
     # Fig. 1: the middle of the box and the extreme poses over all cells
     middle = np.ravel_multi_index(tuple(c // 2 for c in cells.counts), cells.counts)
-    everyone = scene.extreme_cells(m, cells, beams, np.arange(n_cells))
+    tips = scene.tool_tips_m(m, cells)  # once: every field's extremes come from it
+    everyone = scene.extreme_cells(m, cells, beams, np.arange(n_cells), tips)
     poses = np.unique(np.append(everyone, middle))
     traces = scene.spread_cells(n_cells, TRACES, SAMPLE_SEED)
     machine_fig = fig(
@@ -127,7 +128,7 @@ def _render(m, fields_doc, lookup_doc, certificate_doc, verify_doc, hashes, pair
         "Cells coloured by field",
     )
     extremes = [
-        scene.extreme_cells(m, cells, beams, members[k])
+        scene.extreme_cells(m, cells, beams, members[k], tips)
         if len(members[k])
         else np.array([], np.int64)
         for k in range(n_fields)

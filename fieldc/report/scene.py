@@ -165,11 +165,26 @@ def relative_angle_deg(points_m: np.ndarray, beams: Beams) -> np.ndarray:
     return (a + 180.0) % 360.0 - 180.0
 
 
-def extreme_cells(machine: Machine, cells: Cells, beams: Beams, members: np.ndarray) -> np.ndarray:
+def tool_tips_m(machine: Machine, cells: Cells) -> np.ndarray:
+    """The tool tip at every cell centre: (n_cells, 2) metres, plane frame."""
+    return joint_positions_m(machine.arm, cells.centres_deg)[:, -1]
+
+
+def extreme_cells(
+    machine: Machine,
+    cells: Cells,
+    beams: Beams,
+    members: np.ndarray,
+    tips_m: np.ndarray | None = None,
+) -> np.ndarray:
     """The extreme poses of a group of cells (indices `members`, (m,) int64): the cells
     whose tool tip is at the smallest and largest angle seen from the scanner, and
-    nearest to and farthest from it. Returns up to 4 distinct cell indices, sorted."""
-    tips = joint_positions_m(machine.arm, cells.centres_deg[members])[:, -1]
+    nearest to and farthest from it. Returns up to 4 distinct cell indices, sorted.
+    tips_m: tool_tips_m of every cell, when the caller has it (the same values)."""
+    if tips_m is None:
+        tips = joint_positions_m(machine.arm, cells.centres_deg[members])[:, -1]
+    else:
+        tips = tips_m[members]
     angle = relative_angle_deg(tips, beams)
     reach = np.hypot(*(tips - beams.position_m).T)
     picks = [np.argmin(angle), np.argmax(angle), np.argmin(reach), np.argmax(reach)]

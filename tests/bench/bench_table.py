@@ -1,5 +1,5 @@
 """The benchmark's one table: rows recorded by the bench tests in order, the targets of
-issue 7 judged from them, printed aligned and written as JSON."""
+issues 7 and 12 judged from them, printed aligned and written as JSON."""
 
 from __future__ import annotations
 
@@ -14,7 +14,9 @@ SECTIONS = {
     "shapely": "2. the paper's recipe with shapely 2 (tests/bench/paper_shapely.py), same cells",
     "c": "   compiled C, single core (tests/bench/c_reference/envelope_ref.c, cc -O2)",
     "build": "3. fieldc build / fieldc verify machines/thor.yaml (subprocess)",
+    "stages": "   the thor build by stage (staged_build.py: fieldc build's stages, one by one)",
     "scaling": "4. scaling: build time over grid sizes (in-process, warm)",
+    "paper": "5. fieldc build --method paper on the 1.1 M-cell paper-3link grid (subprocess)",
 }
 
 
@@ -35,16 +37,19 @@ class Target:
     limit: float
     unit: str
     at_least: bool  # True: measured >= limit is met; False: measured < limit is met
+    inclusive: bool = False  # with at_least False: measured <= limit is met
 
     @property
     def met(self) -> bool | None:
         if self.measured is None or not math.isfinite(self.measured):
             return None
-        return self.measured >= self.limit if self.at_least else self.measured < self.limit
+        if self.at_least:
+            return self.measured >= self.limit
+        return self.measured <= self.limit if self.inclusive else self.measured < self.limit
 
     def text(self) -> str:
         verdict = {True: "met", False: "NOT met", None: "not measured"}[self.met]
-        op = ">=" if self.at_least else "<"
+        op = ">=" if self.at_least else ("<=" if self.inclusive else "<")
         got = "-" if self.measured is None else f"{self.measured:.3g}"
         return f"{self.label}: {got} {self.unit} (target {op} {self.limit:g}) {verdict}"
 
@@ -102,6 +107,37 @@ class Table:
                 "",
                 False,
             ),
+            # issue 12: ratios within one run, against the C exact pass timed beside each
+            Target(
+                "issue 12.1: fieldc build thor / C exact pass",
+                v("build.thor.passes"),
+                4.0,
+                "passes",
+                False,
+                inclusive=True,
+            ),  # fmt: skip
+            Target(
+                "issue 12.2: fieldc verify thor / C exact pass",
+                v("verify.thor.passes"),
+                2.0,
+                "passes",
+                False,
+                inclusive=True,
+            ),  # fmt: skip
+            Target(
+                "issue 12.3: shapely recipe / fieldc build --method paper, 1.1 M cells",
+                v("paper.fine.ratio"),
+                300,
+                "x",
+                True,
+            ),  # fmt: skip
+            Target(
+                "issue 12.4: fieldc build thor: peak memory",
+                v("build.thor.peak_mb"),
+                1024,
+                "MB",
+                False,
+            ),  # fmt: skip
         ]
 
     def text(self) -> str:
@@ -129,7 +165,7 @@ class Table:
             cols = f"{r.label:<{w_label}}  {fmt(r.value):>{w_val}}  {r.unit:<{w_unit}}"
             lines.append(f"  {cols}  {r.note}".rstrip())
         lines.append("")
-        lines.append("targets (issue 7)")
+        lines.append("targets (issues 7 and 12; load average in the rows' notes)")
         lines.extend("  " + t.text() for t in self.targets())
         return "\n".join(lines) + "\n"
 
