@@ -413,3 +413,56 @@ def test_refine_reports_its_progress_as_shares_of_one(small):
     assert sum(shares) == pytest.approx(1.0) and min(shares) > 0
     assert any(n.startswith("corner requirements") for n in notes)
     assert notes[-1].startswith("search, level")
+
+
+# ---- issue 12: the profiles' columns, k-means on millions of points ----------------------
+
+
+def test_profiles_keep_every_beam_a_corner_reaches(small):
+    m, kernel = small.machine, small.kernel
+    grid = make_grid(m.arm)
+    counts = grid_counts(m.arm, grid.centres_deg)
+    full = cell_profiles_mm(m, kernel, grid.centres_deg, counts)
+    reached = cluster.reached_beams(m, kernel, counts)
+    used = np.flatnonzero((full > 0).any(axis=0))
+    assert set(used) <= set(reached.tolist())  # a superset, never a lost beam
+    assert len(reached) < kernel.beams.n  # and narrower than all beams here
+    narrow = cluster.corner_profiles(m, kernel, grid.centres_deg, counts, columns=reached)
+    np.testing.assert_array_equal(narrow.mm, full[:, reached])
+    assert narrow.in_view
+    # a column set that leaves out a reached beam is refused, not silently dropped
+    with pytest.raises(AssertionError):
+        short = np.setdiff1d(reached, used[:1])
+        cluster.corner_profiles(m, kernel, grid.centres_deg, counts, columns=short)
+
+
+def test_binned_kmeans_reaches_scikit_learns_objective(monkeypatch):
+    from sklearn.cluster import KMeans
+
+    from fieldc.cluster import kmeans as km
+
+    rng = np.random.default_rng(3)
+    # a curved band of points, like the centres of mass of a grid of poses
+    t = rng.uniform(0, 3, 60000)
+    pts = np.stack([np.cos(t) * (2 + t), np.sin(t) * (2 + t)], axis=1)
+    pts += rng.normal(0, 0.05, pts.shape)
+
+    def sse(labels):
+        return sum(((pts[labels == a] - pts[labels == a].mean(0)) ** 2).sum()
+                   for a in np.unique(labels))  # fmt: skip
+
+    ref = KMeans(n_clusters=10, n_init=4, random_state=0, max_iter=300, tol=1e-6).fit(pts)
+    got = km.binned_kmeans(pts, 10, 0)
+    assert sorted(set(got.tolist())) == list(range(10))
+    assert sse(got) <= sse(ref.labels_) * 1.001
+    # the same result on one thread (fixed chunks), and through kmeans_groups' switch
+    before = nb.get_num_threads()
+    try:
+        nb.set_num_threads(1)
+        assert np.array_equal(km.binned_kmeans(pts, 10, 0), got)
+    finally:
+        nb.set_num_threads(before)
+    monkeypatch.setattr(km, "EXACT_MAX_POINTS", 1000)
+    monkeypatch.setattr(km, "centre_of_mass_m", lambda arm, c: pts)
+    grouped = km.kmeans_groups(None, pts, 10, 0)
+    assert np.array_equal(grouped, km.renumber(got, pts))
