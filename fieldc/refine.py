@@ -92,12 +92,13 @@ def refine(
         # reached only at the edge of the box (a joint limit), no centre ever sees it
         corners = _corners(c[idx], h[idx])
         c, h, g = _split(c[idx], h[idx], g[idx], split[idx])
-        for poses, groups in (
-            (corners, np.repeat(g[: len(idx)], len(corners) // len(idx))),
-            (c, g),
+        for poses, groups, shared in (
+            (corners, np.repeat(g[: len(idx)], len(corners) // len(idx)), True),
+            (c, g, False),
         ):
             # neighbouring cells share corners: each (pose, group) once, the same maxima
-            once = distinct_rows(poses, groups)
+            # (children's centres are all distinct)
+            once = distinct_rows(poses, groups) if shared else np.arange(len(poses))
             part_low, st, _, _ = kernel.exact(poses[once], groups[once], n_groups)
             if (st & FOV_OUT).any():
                 # the message names the poses as the whole array has them

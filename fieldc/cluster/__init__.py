@@ -138,7 +138,7 @@ def refine_groups(
     n_finest = int(finest.max()) + 1
     # progress: half for the requirements, half for the levels of the search
     reached = reached_beams(machine, kernel, counts) if counts is not None else None
-    prof = corner_profiles(
+    corners = corner_profiles(
         machine,
         kernel,
         centres_deg,
@@ -148,8 +148,8 @@ def refine_groups(
         lambda share, note: advance(share / 2, note),
         reached,
     )
-    profiles_mm = _beams_in_use(prof.mm)
-    del prof
+    profiles_mm = _beams_in_use(corners.mm)
+    del corners  # profiles_mm is its array, compacted: no other reference may remain
     k = max(1, min(count, n))
     com = centre_of_mass_m(machine.arm, centres_deg)
     group = None
