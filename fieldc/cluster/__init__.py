@@ -136,6 +136,8 @@ def refine_groups(
         levels.pop()
     finest = levels[-1]
     n_finest = int(finest.max()) + 1
+    # before the profiles: its temporaries would otherwise add to the build's peak memory
+    com = centre_of_mass_m(machine.arm, centres_deg)
     # progress: half for the requirements, half for the levels of the search
     reached = reached_beams(machine, kernel, counts) if counts is not None else None
     corners = corner_profiles(
@@ -151,7 +153,6 @@ def refine_groups(
     profiles_mm = _beams_in_use(corners.mm)
     del corners  # profiles_mm is its array, compacted: no other reference may remain
     k = max(1, min(count, n))
-    com = centre_of_mass_m(machine.arm, centres_deg)
     group = None
     for depth, block in enumerate(levels):
         n_blocks = int(block.max()) + 1

@@ -35,17 +35,19 @@ def _edges(arm: Arm) -> list[np.ndarray]:
 def _to_mm(requirements_m: np.ndarray, error_m: float) -> np.ndarray:
     """(n, n_beams) metres, NONE = -1 -> uint16 mm of requirement + error rounded up,
     0 = nothing."""
-    return _to_mm_nb(requirements_m, float(error_m), MM_LIMIT)
+    cols = np.arange(requirements_m.shape[1], dtype=np.int64)
+    return _to_mm_nb(requirements_m, cols, float(error_m), MM_LIMIT)
 
 
 @nb.njit(cache=True, parallel=True)
-def _to_mm_nb(req, error_m, limit):
-    out = np.zeros(req.shape, dtype=np.uint16)
+def _to_mm_nb(req, cols, error_m, limit):
+    """_to_mm of the columns cols of req: (n, len(cols)) uint16."""
+    out = np.zeros((req.shape[0], cols.shape[0]), dtype=np.uint16)
     for c in nb.prange(req.shape[0]):
-        for i in range(req.shape[1]):
-            r = np.float64(req[c, i])
+        for j in range(cols.shape[0]):
+            r = np.float64(req[c, cols[j]])
             if r > -1.0:
-                out[c, i] = min(math.ceil((r + error_m) * 1000.0), limit)
+                out[c, j] = min(math.ceil((r + error_m) * 1000.0), limit)
     return out
 
 
@@ -110,7 +112,7 @@ def corner_profiles(
             return _to_mm(req, error_m)
         if _reaches_outside(req, cols):
             raise AssertionError("a pose reaches a beam outside the columns given")
-        return _to_mm(np.ascontiguousarray(req[:, cols]), error_m)
+        return _to_mm_nb(req, cols, float(error_m), MM_LIMIT)
 
     if block is not None and n_blocks == len(centres_deg):
         if (block == np.arange(n_blocks)).all():
@@ -222,8 +224,13 @@ def _compact_columns(flat, width, used):
 def reached_beams(machine, kernel, counts) -> np.ndarray:
     """The beams some corner of the joint grid (counts cells per joint) can reach: (k,)
     int64 ascending, a superset of the columns of the corner profiles that are not 0
-    (Kernel.reached_beams over every vertex of the grid: beam ranges only, no distances)."""
+    (Kernel.reached_beams over every vertex of the grid: beam ranges only, no distances;
+    one vertex plane of the first joint at a time, as cell_profiles_mm takes them)."""
     edges = _edges(machine.arm)
-    mesh = np.meshgrid(*edges, indexing="ij")
-    vertices = np.stack([m.ravel() for m in mesh], axis=1)
-    return kernel.reached_beams(vertices)
+    rest = np.meshgrid(*edges[1:], indexing="ij") if len(edges) > 1 else []
+    rest_v = np.stack([m.ravel() for m in rest], axis=1) if rest else np.zeros((1, 0))
+    reached = np.zeros(kernel.beams.n, dtype=np.bool_)
+    for a0 in edges[0]:
+        poses = np.hstack([np.full((len(rest_v), 1), a0), rest_v])
+        reached[kernel.reached_beams(poses)] = True
+    return np.flatnonzero(reached)
