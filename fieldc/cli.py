@@ -114,5 +114,9 @@ from fieldc.report.commands import report  # noqa: E402
 
 main.add_command(report)
 
+from fieldc.mounts.commands import mounts  # noqa: E402
+
+main.add_command(mounts)
+
 if __name__ == "__main__":  # pragma: no cover
     main()

@@ -46,7 +46,7 @@ OUTSIDE = ("stop", "fallback")  # outside
 MAX_SEED = 2**32 - 1  # what numpy / scikit-learn accept as a seed
 GRID_TOLERANCE_DEG = 1e-6  # fov ends within this of the device's beam grid snap onto it
 
-TOP_KEYS = ("name", "arm", "scanner", "fields", "clustering", "switching", "outside")
+TOP_KEYS = ("name", "arm", "scanner", "fields", "clustering", "switching", "outside", "mounts")
 ARM_KEYS = ("base", "joints")
 JOINT_KEYS = ("name", "range", "step", "max_speed", "link")
 LINK_KEYS = ("length", "width", "outline")

@@ -1,0 +1,161 @@
+"""Whether `fieldc build` would accept a candidate, with its reason and deciding pose.
+
+The build refuses a mount when the arm leaves the field of view, the dilated arm reaches
+the scanner (both at an exact pose: the envelope stage's cell centres, or the corners and
+halves of the cells the refine stage splits), or a field needs a distance beyond the
+model's range (the fields stage). Poses inside the minimum range are flagged, not refused.
+
+Deciding that without the whole build, and exactly as the build would:
+
+1. the exact requirements of every lookup cell's centre (what the envelope stage
+   computes; its status does not depend on the groups). A centre outside the field of
+   view fails the build there, with the message the envelope stage gives;
+2. the bounded requirements of every whole cell, widened for switching as the refine
+   stage widens them. When no cell's bound leaves the view or contains the scanner, no
+   pose of any cell can (the bound holds for the closed box): refine's exact checks pass;
+3. then the range: the build's fields lie between the centres' exact requirement (their
+   lower bounds) and the cells' bound plus the tolerance (refine stops within it). Above
+   the range at the first: refused; within it at the second: accepted.
+
+Where 2 or 3 cannot decide, the build's own stages (cluster, envelope, refine, fields)
+decide, so the answer is the build's in every case.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from fieldc import build
+from fieldc.envelope import FOV_OUT, INSIDE, NONE
+from fieldc.errors import CoverageError, InputError
+from fieldc.fields import to_distances_mm
+from fieldc.progress import QUIET
+from fieldc.refine import fov_error
+
+FEASIBLE = "ok"
+FOV = "fov"  # the arm leaves the field of view
+SCANNER = "scanner"  # the dilated arm reaches the scanner
+RANGE = "range"  # a distance beyond the model's range
+NOT_PROVED = "not-proved"  # refine reached its depth limit
+INPUT = "input"  # the candidate is not a valid machine (e.g. a resolution the model lacks)
+ERROR = "error"  # the evaluation raised: a bug, or a worker lost
+REASONS = (FEASIBLE, FOV, SCANNER, RANGE, NOT_PROVED, INPUT, ERROR)
+
+
+@dataclass(frozen=True)
+class Feasibility:
+    """reason: one of REASONS; message: the build's message (or ours for the range);
+    pose: the deciding pose as the build names it ("" when feasible and not flagged);
+    near_m: the arm's closest approach to the scanner at the cell centres; flagged: it
+    comes inside the model's minimum range there (a warning of the build, not a refusal);
+    by_build: the build's stages had to decide."""
+
+    reason: str
+    message: str = ""
+    pose: str = ""
+    near_m: float = float("inf")
+    flagged: bool = False
+    by_build: bool = False
+
+    @property
+    def feasible(self) -> bool:
+        return self.reason == FEASIBLE
+
+
+def classify(exc: Exception) -> str:
+    """The reason of a build's refusal, from its error."""
+    if isinstance(exc, CoverageError):
+        return NOT_PROVED
+    text = str(exc)
+    if "reaches the scanner" in text:
+        return SCANNER
+    if "field of view" in text:
+        return FOV
+    if "range of" in text:
+        return RANGE
+    return INPUT
+
+
+def widened_halves(machine, halves_deg: np.ndarray) -> np.ndarray:
+    """The cells as the refine stage proves them: widened by max_speed * latency."""
+    if machine.switching.latency_s <= 0:
+        return halves_deg
+    widen = np.array(
+        [(j.max_speed_deg_s or 0.0) * machine.switching.latency_s for j in machine.arm.joints]
+    )
+    return halves_deg + widen[None, :]
+
+
+def decide(state: build.State) -> Feasibility:
+    """state: after the build's grid and geometry stages."""
+    m = state.machine
+    kernel = state.kernel
+    centres = state.grid.centres_deg
+    zeros = np.zeros(len(centres), dtype=np.int64)
+
+    def pose(p) -> str:
+        return build.describe_pose(m, p)
+
+    exact, status, near, _ = kernel.exact(centres, zeros, 1)
+    k = int(np.argmin(near))
+    near_m = float(near[k])
+    flagged = near_m < m.scanner.model.range_min_m
+    where = pose(centres[k]) if flagged else ""
+    out = np.flatnonzero(status & FOV_OUT)
+    if len(out):
+        err = fov_error(centres[out], status[out], pose, f"{m.source_path}: ")
+        return Feasibility(classify(err), str(err), pose(centres[out[0]]), near_m, flagged)
+
+    halves = widened_halves(m, state.grid.halves_deg)
+    lower = np.full_like(exact, -np.inf)
+    bound, _, _, bstatus = kernel.bounded(centres, halves, zeros, lower, 0.0, True)
+    if (bstatus & (FOV_OUT | INSIDE)).any():
+        return by_build(state, near_m, flagged, where)
+
+    limit_mm = m.scanner.model.range_max_m * 1000.0
+    error = m.fields.measurement_error_m
+    low_mm = to_distances_mm(exact, error)[0]
+    if (low_mm > limit_mm).any():
+        i = int(np.argmax(low_mm))
+        far = kernel.exact_cells(centres)[:, i]
+        at = pose(centres[int(np.argmax(far))])
+        return Feasibility(
+            RANGE,
+            f"{m.source_path}: scanner.model: the pose {at} needs {low_mm[i] / 1000:.3f} m on "
+            f"beam {i}, beyond the {m.scanner.model.name}'s range of "
+            f"{m.scanner.model.range_max_m:g} m: move the scanner closer to the arm",
+            at,
+            near_m,
+            flagged,
+        )
+    high = np.where(bound > NONE, bound + m.fields.tolerance_m, NONE)
+    if (to_distances_mm(high, error) > limit_mm).any():
+        return by_build(state, near_m, flagged, where)
+    return Feasibility(FEASIBLE, "", where, near_m, flagged)
+
+
+def by_build(state: build.State, near_m: float, flagged: bool, where: str) -> Feasibility:
+    """The build's own stages decide (cluster, envelope, refine, fields)."""
+    try:
+        run_stages(state, (build.cluster, build.envelope, build.refine, build.fields))
+    except (InputError, CoverageError) as exc:
+        text = str(exc)
+        at = text.split(" at ", 1)[1].split(":", 1)[0] if " at " in text else ""
+        return Feasibility(classify(exc), text, at, near_m, flagged, True)
+    return Feasibility(FEASIBLE, "", where, near_m, flagged, True)
+
+
+def run_stages(state: build.State, stages) -> build.State:
+    for stage in stages:
+        state = stage(state, QUIET)
+    return state
+
+
+def start_state(machine, text: str, method: str = "fieldc") -> build.State:
+    """A build state as the load stage leaves it, from a checked machine and its text
+    (no file: workers get the machine as text)."""
+    state = build.State(machine_path=machine.source_path, method=method, out_dir=None)
+    return dataclasses.replace(state, machine=machine, source_bytes=text.encode())
