@@ -16,6 +16,8 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import time
+import uuid
 from collections.abc import Callable, Iterator, Sequence
 
 from fieldc.errors import DeviceError
@@ -24,6 +26,8 @@ from fieldc.mounts.evaluate import Outcome, build_candidate, evaluate_candidate
 from fieldc.mounts.feasibility import ERROR, Feasibility
 
 CONNECT_TIMEOUT_S = 10
+POLL_S = 1.0  # how often the engine looks at the cluster while waiting
+NO_WORKERS_S = 30.0  # a cluster without a worker this long fails the search
 
 
 @contextlib.contextmanager
@@ -67,29 +71,51 @@ def run_all(
     coarsen: float,
     advance: Callable[[float, str], None] = lambda n, note: None,
 ) -> list[Outcome]:
-    """Every candidate's outcome, in the order of items."""
-    from distributed import as_completed
-
+    """Every candidate's outcome, in the order of items. Raises DeviceError when the
+    cluster has had no worker for NO_WORKERS_S seconds."""
+    tag = uuid.uuid4().hex[:8]
     futures = [
-        c.submit(
-            evaluate_candidate, text, path, item, coarsen, pure=False, key=f"mount-{k}-{id(items)}"
-        )
+        c.submit(evaluate_candidate, text, path, item, coarsen, pure=False, key=f"mount-{k}-{tag}")
         for k, item in enumerate(items)
     ]
-    where = {f.key: k for k, f in enumerate(futures)}
     out: list[Outcome | None] = [None] * len(items)
     try:
-        done = 0
-        for future in as_completed(futures):
-            k = where[future.key]
+        for k, future in _completed(c, futures):
             out[k] = _outcome(future, items[k])
-            done += 1
+            done = sum(1 for o in out if o is not None)
             feasible = sum(1 for o in out if o is not None and o.feasibility.feasible)
             advance(1, f"{done}/{len(items)}, {feasible} feasible")
     except BaseException:
         c.cancel(futures)
         raise
     return out  # type: ignore[return-value]
+
+
+def _completed(c, futures) -> Iterator[tuple[int, object]]:
+    """(index, future) as each future finishes; watches that the cluster keeps a worker."""
+    from distributed import wait
+
+    pending = dict(enumerate(futures))
+    alone_since: float | None = None
+    while pending:
+        try:
+            done, _ = wait(list(pending.values()), timeout=POLL_S, return_when="FIRST_COMPLETED")
+        except TimeoutError:
+            done = set()
+        for k in sorted(k for k, f in pending.items() if f in done):
+            yield k, pending.pop(k)
+        if not done:
+            workers = c.scheduler_info(n_workers=-1).get("workers", {})
+            if workers:
+                alone_since = None
+            elif alone_since is None:
+                alone_since = time.monotonic()
+            elif time.monotonic() - alone_since > NO_WORKERS_S:
+                raise DeviceError(
+                    f"the dask cluster has had no worker for {NO_WORKERS_S:.0f} s with "
+                    f"{len(pending)} tasks left: start workers (dask worker ADDRESS) or "
+                    "search on this machine (no --scheduler)"
+                )
 
 
 def _outcome(future, item: Candidate) -> Outcome:

@@ -110,8 +110,11 @@ def decide(state: build.State) -> Feasibility:
         return Feasibility(classify(err), str(err), pose(centres[out[0]]), near_m, flagged)
 
     halves = widened_halves(m, state.grid.halves_deg)
-    lower = np.full_like(exact, -np.inf)
-    bound, _, _, bstatus = kernel.bounded(centres, halves, zeros, lower, 0.0, True)
+    # lower = +inf: no cell is rejected for its size, and every piece whose capsule stays
+    # in view skips the hull (its status cannot change by it); the capsule's larger bound
+    # is still a bound
+    never = np.full_like(exact, np.inf)
+    bound, _, _, bstatus = kernel.bounded(centres, halves, zeros, never, 0.0, False)
     if (bstatus & (FOV_OUT | INSIDE)).any():
         return by_build(state, near_m, flagged, where)
 
@@ -140,11 +143,20 @@ def decide(state: build.State) -> Feasibility:
 def by_build(state: build.State, near_m: float, flagged: bool, where: str) -> Feasibility:
     """The build's own stages decide (cluster, envelope, refine, fields)."""
     try:
-        run_stages(state, (build.cluster, build.envelope, build.refine, build.fields))
+        state = run_stages(state, (build.cluster, build.envelope, build.refine))
+        run_stages(state, (build.fields,))
     except (InputError, CoverageError) as exc:
-        text = str(exc)
-        at = text.split(" at ", 1)[1].split(":", 1)[0] if " at " in text else ""
-        return Feasibility(classify(exc), text, at, near_m, flagged, True)
+        reason, text = classify(exc), str(exc)
+        if reason == RANGE:
+            # the fields stage names a field and beam: name the pose reaching farthest there
+            beam = int(np.argmax(state.requirements_m.max(axis=0)))
+            centres = state.grid.centres_deg
+            at = build.describe_pose(state.machine, centres[int(np.argmax(
+                state.kernel.exact_cells(centres)[:, beam]))])  # fmt: skip
+            return Feasibility(reason, f"{text} (farthest on beam {beam} at {at})", at,
+                               near_m, flagged, True)  # fmt: skip
+        at = text.split(" at ", 1)[1].split(":", 1)[0].split(";", 1)[0] if " at " in text else ""
+        return Feasibility(reason, text, at, near_m, flagged, True)
     return Feasibility(FEASIBLE, "", where, near_m, flagged, True)
 
 
