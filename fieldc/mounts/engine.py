@@ -25,7 +25,7 @@ from fieldc.mounts.candidates import Candidate
 from fieldc.mounts.evaluate import Outcome, build_candidate, evaluate_candidate
 from fieldc.mounts.feasibility import ERROR, Feasibility
 
-CONNECT_TIMEOUT_S = 10
+CONNECT_TIMEOUT_S = 5
 POLL_S = 1.0  # how often the engine looks at the cluster while waiting
 NO_WORKERS_S = 30.0  # a cluster without a worker this long fails the search
 
@@ -53,7 +53,9 @@ def client(workers: int | None = None, scheduler: str | None = None) -> Iterator
         n_workers=n,
         threads_per_worker=1,
         processes=True,
-        dashboard_address=None,
+        # no dashboard; its HTTP server (health routes) on a free port, not 8787
+        dashboard_address=":0",
+        scheduler_kwargs={"dashboard": False},
         silence_logs=logging.ERROR,
     )
     try:

@@ -91,8 +91,8 @@ def search_mounts(
         rows = rank(outcomes, now.key)
         best = [r for r in rows if r.rank is not None][:top]
         current = next(r for r in rows if r.current)
-        to_build = [r for r in best]
-        if current.rank is not None and current not in best:
+        to_build = list(best)
+        if top > 0 and current.rank is not None and current not in best:
             to_build.append(current)
         with progress.stage("builds", total=len(to_build)) as advance:
             built = engine.build_all(
