@@ -9,9 +9,11 @@ calls the compiled kernels concurrently and the results do not depend on the wor
 
 from __future__ import annotations
 
+import contextlib
 import tempfile
 import threading
 import traceback
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -54,10 +56,17 @@ class Built:
     problem: str
 
 
-def _single_thread():
+@contextlib.contextmanager
+def _single_thread() -> Iterator[None]:
+    """numba on one thread here (numba's setting is per thread), restored after."""
     import numba
 
+    before = numba.get_num_threads()
     numba.set_num_threads(1)
+    try:
+        yield
+    finally:
+        numba.set_num_threads(before)
 
 
 def _machine(text: str, path: str, candidate: Candidate):
@@ -70,8 +79,7 @@ def _machine(text: str, path: str, candidate: Candidate):
 def evaluate_candidate(text: str, path: str, candidate: Candidate, coarsen: float) -> Outcome:
     """Feasibility and estimated quality of one candidate; never raises for a candidate
     (a failure is its outcome, reason 'error' with the traceback's last line)."""
-    with _LOCK:
-        _single_thread()
+    with _LOCK, _single_thread():
         try:
             try:
                 machine, edited = _machine(text, path, candidate)
@@ -95,8 +103,7 @@ def build_candidate(text: str, path: str, candidate: Candidate, samples: int) ->
     from fieldc.emit import write_folder
     from fieldc.verify import verify_build
 
-    with _LOCK:
-        _single_thread()
+    with _LOCK, _single_thread():
         machine, edited = _machine(text, path, candidate)
         stages = tuple(s for s in build.STAGES if s not in (build.load, build.emit))
         state = run_stages(start_state(machine, edited), stages)

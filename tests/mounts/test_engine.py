@@ -5,6 +5,7 @@ mid-search; a cluster that loses every worker fails clearly and writes nothing."
 from __future__ import annotations
 
 import json
+import shutil
 import subprocess
 import sys
 import threading
@@ -12,9 +13,14 @@ from pathlib import Path
 
 import pytest
 from clusterhelpers import SubprocessCluster, wait_until
+from mountshelpers import TINY
 
 from fieldc.errors import DeviceError
+from fieldc.machine import load_machine
 from fieldc.mounts import engine
+from fieldc.mounts.candidates import candidates, current_mount
+from fieldc.mounts.evaluate import evaluate_candidate
+from fieldc.mounts.ranking import rank, row_dict
 from fieldc.mounts.run import search_mounts
 
 FIELDC = str(Path(sys.executable).parent / "fieldc")
@@ -28,17 +34,25 @@ def leftovers(parent: Path) -> list[str]:
     return sorted(p.name for p in parent.iterdir() if p.name.startswith("."))
 
 
-@pytest.fixture
-def reference(tiny: Path) -> Path:
-    """The search of the tiny machine on one local worker."""
-    out = tiny.parent / "one"
-    search_mounts(str(tiny), None, str(out), top=0, workers=1)
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory) -> Path:
+    """The search of the tiny machine on one local worker process."""
+    folder = tmp_path_factory.mktemp("reference")
+    machine = folder / "tiny_mounts.yaml"
+    shutil.copy(TINY, machine)
+    out = folder / "one"
+    assert search_mounts(str(machine), None, str(out), top=0, workers=1).workers == 1
     return out
 
 
-def test_two_local_workers_rank_as_one(tiny: Path, reference: Path):
-    out = tiny.parent / "two"
-    result = search_mounts(str(tiny), None, str(out), top=0, workers=2)
+def same_file(reference: Path) -> Path:
+    """The reference's machine file: messages name it, so same file, same bytes."""
+    return reference.parent / "tiny_mounts.yaml"
+
+
+def test_two_local_workers_rank_as_one(tmp_path: Path, reference: Path):
+    out = tmp_path / "two"
+    result = search_mounts(str(same_file(reference)), None, str(out), top=0, workers=2)
     assert result.workers == 2
     rows = ranking(out)
     assert rows == ranking(reference)
@@ -61,14 +75,14 @@ def cluster(tmp_path: Path):
     assert all(code in (0, -15, 143) for code in codes.values()), codes
 
 
-def test_external_scheduler_ranks_as_local(tiny: Path, reference: Path, cluster):
+def test_external_scheduler_ranks_as_local(tmp_path: Path, reference: Path, cluster):
     cluster.add_worker("w1")
     cluster.wait_for_workers(1)
-    out = tiny.parent / "remote"
+    out = tmp_path / "remote"
     # workers get the machine as text: they run in another folder, without the file
     proc = subprocess.run(
-        [FIELDC, "mounts", str(tiny), "--scheduler", cluster.address, "--top", "0", "-o",
-         str(out), "--json"],
+        [FIELDC, "mounts", str(same_file(reference)), "--scheduler", cluster.address,
+         "--top", "0", "-o", str(out), "--json"],
         capture_output=True, text=True, timeout=300, cwd="/",
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
@@ -78,7 +92,7 @@ def test_external_scheduler_ranks_as_local(tiny: Path, reference: Path, cluster)
 
 def slow_machine(tiny: Path) -> Path:
     """The tiny machine with finer steps: a candidate takes long enough to be killed."""
-    text = tiny.read_text().replace("step: 20.0", "step: 2.0").replace("step: 30.0", "step: 3.0")
+    text = tiny.read_text().replace("step: 20.0", "step: 4.0").replace("step: 30.0", "step: 6.0")
     path = tiny.parent / "slow.yaml"
     path.write_text(text.replace("name: tiny_mounts", "name: slow"))
     return path
@@ -116,10 +130,19 @@ def test_killed_worker_search_still_finishes(tiny: Path, cluster):
     assert "error" not in done, done.get("error")
     rows = ranking(out)
     assert all(r["reason"] != "error" for r in rows), [r for r in rows if r["reason"] == "error"]
-    # the same ranking as on a local worker
-    ref = tiny.parent / "slow-ref"
-    search_mounts(str(machine), None, str(ref), top=0, workers=1)
-    assert rows == ranking(ref)
+    # the same ranking as the candidates evaluated here, one by one
+    assert rows == in_process_ranking(machine)
+
+
+def in_process_ranking(path: Path) -> list[dict]:
+    from fieldc.mounts.space import load_search
+
+    m = load_machine(path)
+    space, _ = load_search(str(path), None)
+    items = candidates(space, m)
+    text = path.read_text()
+    outcomes = [evaluate_candidate(text, str(path), c, space.coarsen) for c in items]
+    return [row_dict(r) for r in rank(outcomes, current_mount(m).key)]
 
 
 def test_cluster_without_workers_fails_clearly(tiny: Path, cluster, monkeypatch):
