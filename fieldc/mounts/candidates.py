@@ -96,27 +96,30 @@ def candidates(space: SearchSpace, machine: Machine) -> list[Candidate]:
 def machine_text(text: str, candidate: Candidate) -> str:
     """The machine file's text with the candidate's scanner values, edited in place.
 
-    Values present are replaced where they are written (trailing comments kept); values
-    missing are added as the scanner section's first keys. text must be a checked machine
-    file (its scanner section a mapping)."""
+    Values present and different are replaced where they are written (trailing comments
+    kept); values missing are added as the scanner section's first keys. text must be a
+    checked machine file (its scanner section a mapping)."""
     root = yaml.compose(text, Loader=yaml.SafeLoader)
     scanner = _value(root, "scanner")
     assert isinstance(scanner, yaml.MappingNode), "a checked machine has a scanner mapping"
     new = {
-        "model": candidate.model,
-        "position": f"[{fmt(candidate.x_m)}, {fmt(candidate.y_m)}]",
-        "rotation": fmt(candidate.rotation_deg),
-        "mirrored": "true" if candidate.mirrored else "false",
-        "resolution": fmt(candidate.resolution_deg),
+        "model": (candidate.model, candidate.model),
+        "position": (
+            [candidate.x_m, candidate.y_m],
+            f"[{fmt(candidate.x_m)}, {fmt(candidate.y_m)}]",
+        ),
+        "rotation": (candidate.rotation_deg, fmt(candidate.rotation_deg)),
+        "mirrored": (candidate.mirrored, "true" if candidate.mirrored else "false"),
+        "resolution": (candidate.resolution_deg, fmt(candidate.resolution_deg)),
     }
     edits: list[tuple[int, int, str]] = []  # (start, end, replacement) character indices
     missing = []
-    for key, value in new.items():
+    for key, (value, written) in new.items():
         node = _value(scanner, key)
         if node is None:
-            missing.append(f"{key}: {value}")
-        else:
-            edits.append((node.start_mark.index, _end(text, node), value))
+            missing.append(f"{key}: {written}")
+        elif yaml.safe_load(text[node.start_mark.index : _end(text, node)]) != value:
+            edits.append((node.start_mark.index, _end(text, node), written))
     if missing:
         first = scanner.value[0][0].start_mark
         if scanner.flow_style:
