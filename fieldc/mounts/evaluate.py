@@ -18,14 +18,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from fieldc import build
-from fieldc.errors import CoverageError, InputError
+from fieldc.errors import InputError
 from fieldc.mounts.candidates import Candidate, machine_text
 from fieldc.mounts.estimate import Quality, build_quality, estimate
 from fieldc.mounts.feasibility import (
     ERROR,
     INPUT,
     Feasibility,
-    classify,
     decide,
     run_stages,
     start_state,
@@ -95,6 +94,19 @@ def evaluate_candidate(text: str, path: str, candidate: Candidate, coarsen: floa
             return Outcome(candidate, Feasibility(ERROR, f"evaluation raised {last}"))
 
 
+def _built_state(text: str, path: str, candidate: Candidate) -> build.State:
+    """The build's stages but load (the text is checked here) and emit (no folder)."""
+    machine, edited = _machine(text, path, candidate)
+    stages = tuple(s for s in build.STAGES if s not in (build.load, build.emit))
+    return run_stages(start_state(machine, edited), stages)
+
+
+def full_quality(text: str, path: str, candidate: Candidate) -> Quality:
+    """The quality of the candidate's full proved build (the estimate's reference)."""
+    with _LOCK, _single_thread():
+        return build_quality(_built_state(text, path, candidate))
+
+
 def build_candidate(text: str, path: str, candidate: Candidate, samples: int) -> Built:
     """The full proved build of a candidate through the build's stages, verified by
     `fieldc verify`'s checks in a scratch folder of the worker. Raises the build's
@@ -104,9 +116,7 @@ def build_candidate(text: str, path: str, candidate: Candidate, samples: int) ->
     from fieldc.verify import verify_build
 
     with _LOCK, _single_thread():
-        machine, edited = _machine(text, path, candidate)
-        stages = tuple(s for s in build.STAGES if s not in (build.load, build.emit))
-        state = run_stages(start_state(machine, edited), stages)
+        state = _built_state(text, path, candidate)
         files = build_documents(state)
         with tempfile.TemporaryDirectory(prefix="fieldc-mounts-") as tmp:
             folder = Path(tmp) / "build"
@@ -118,4 +128,4 @@ def build_candidate(text: str, path: str, candidate: Candidate, samples: int) ->
         )
 
 
-__all__ = ["Built", "CoverageError", "Outcome", "build_candidate", "classify", "evaluate_candidate"]
+__all__ = ["Built", "Outcome", "build_candidate", "evaluate_candidate", "full_quality"]

@@ -32,6 +32,7 @@ class Result:
     best: str | None
     current_rank: int | None
     builds: list[dict]
+    seconds_start: float  # the cluster's start (or connection)
     seconds_search: float
     seconds_builds: float
     workers: int
@@ -82,9 +83,10 @@ def search_mounts(
     now = current_mount(machine)
     if not any(c.key == now.key for c in items):
         items.append(now)
-    start = time.monotonic()
+    begun = time.monotonic()
     with engine.client(workers, scheduler) as c:
         n_workers = len(c.scheduler_info().get("workers", {}))
+        start = time.monotonic()
         with progress.stage("mounts", total=len(items)) as advance:
             outcomes = engine.run_all(c, text, machine_path, items, space.coarsen, advance)
         searched = time.monotonic()
@@ -129,6 +131,7 @@ def search_mounts(
         best=best[0].outcome.candidate.label if best else None,
         current_rank=current.rank,
         builds=builds,
+        seconds_start=round(start - begun, 3),
         seconds_search=round(searched - start, 3),
         seconds_builds=round(time.monotonic() - searched, 3),
         workers=n_workers,
