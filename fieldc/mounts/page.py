@@ -55,10 +55,13 @@ def _map(rows: list[Row], lo: float, hi: float, title: str) -> str:
         return PAD + (y1 - y) * scale
 
     w, h = dx * scale, dy * scale
+    width, height = 2 * PAD + (x1 - x0) * scale, 2 * PAD + (y1 - y0) * scale
     out = [
-        f'<svg xmlns="http://www.w3.org/2000/svg" width="{2 * PAD + SIZE}" '
-        f'height="{2 * PAD + SIZE}" font-family="sans-serif" font-size="11">',
+        f'<svg xmlns="http://www.w3.org/2000/svg" width="{width:.0f}" '
+        f'height="{height:.0f}" font-family="sans-serif" font-size="11">',
         f'<text x="{PAD}" y="16" font-weight="bold">{html.escape(title)}</text>',
+        f'<text x="{width - PAD:.0f}" y="{height - 8:.0f}" text-anchor="end">x (m)</text>',
+        f'<text x="8" y="{PAD - 8}">y (m)</text>',
     ]
     for r in rows:
         c = r.outcome.candidate
