@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fieldc import build
-from fieldc.envelope import FOV_OUT, INSIDE, NONE
+from fieldc.envelope import FOV_OUT, NONE
 from fieldc.errors import CoverageError, InputError
 from fieldc.fields import to_distances_mm
 from fieldc.progress import QUIET
@@ -114,9 +114,11 @@ def decide(state: build.State) -> Feasibility:
     # in view skips the hull (its status cannot change by it); the capsule's larger bound
     # is still a bound
     never = np.full_like(exact, np.inf)
-    bound, _, _, bstatus = kernel.bounded(centres, halves, zeros, never, 0.0, False)
-    if (bstatus & (FOV_OUT | INSIDE)).any():
-        return by_build(state, near_m, flagged, where)
+    bound, _, split, bstatus = kernel.bounded(centres, halves, zeros, never, 0.0, False)
+    bad = np.flatnonzero(bstatus)
+    if len(bad):
+        refused = _first_round(state, centres[bad], halves[bad], split[bad], near_m, flagged)
+        return refused or by_build(state, near_m, flagged, where)
 
     limit_mm = m.scanner.model.range_max_m * 1000.0
     error = m.fields.measurement_error_m
@@ -138,6 +140,30 @@ def decide(state: build.State) -> Feasibility:
     if (to_distances_mm(high, error) > limit_mm).any():
         return by_build(state, near_m, flagged, where)
     return Feasibility(FEASIBLE, "", where, near_m, flagged)
+
+
+def _first_round(state, c, h, split, near_m: float, flagged: bool) -> Feasibility | None:
+    """Refine's first round on the cells whose bound leaves the view or holds the scanner:
+    the build rejects them whatever the groups (their status alone rejects them, and picks
+    the joint to split), checks the exact poses of their corners, then of their halves,
+    and refuses the first poses out of view, with this message. Other rejected cells
+    (by the tolerance) stay in view: they add no such pose. None: nothing refused here."""
+    from fieldc.refine import _corners, _split
+
+    m = state.machine
+    kernel = state.kernel
+
+    def pose(p) -> str:
+        return build.describe_pose(m, p)
+
+    halves_c, _, _ = _split(c, h, np.zeros(len(c), dtype=np.int64), split)
+    for poses in (_corners(c, h), halves_c):
+        _, status, _, _ = kernel.exact(poses, np.zeros(len(poses), dtype=np.int64), 1)
+        out = np.flatnonzero(status & FOV_OUT)
+        if len(out):
+            err = fov_error(poses[out], status[out], pose)
+            return Feasibility(classify(err), str(err), pose(poses[out[0]]), near_m, flagged)
+    return None
 
 
 def by_build(state: build.State, near_m: float, flagged: bool, where: str) -> Feasibility:

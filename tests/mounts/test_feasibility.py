@@ -11,7 +11,7 @@ from fieldc.errors import CoverageError, InputError
 from fieldc.machine import load_machine
 from fieldc.mounts.candidates import Candidate, machine_text
 from fieldc.mounts.evaluate import evaluate_candidate
-from fieldc.mounts.feasibility import ERROR, FEASIBLE, INPUT, classify
+from fieldc.mounts.feasibility import ERROR, FEASIBLE, INPUT, RANGE, classify
 from fieldc.progress import QUIET
 
 N_RANDOM = 200
@@ -49,7 +49,7 @@ def build_reason(text: str, tmp: Path, k: int, whole: bool) -> tuple[str, str]:
             for stage in build.STAGES[:-1]:
                 state = stage(state, QUIET)
     except (InputError, CoverageError) as exc:
-        return classify(exc), str(exc)
+        return classify(exc), str(exc).replace(str(path), str(TINY))
     return FEASIBLE, ""
 
 
@@ -65,6 +65,11 @@ def test_feasible_exactly_when_the_build_succeeds(tmp_path: Path):
         assert f.reason != ERROR, f.message
         expected, message = build_reason(edited, tmp_path, cand.index, cand.index < N_WHOLE)
         assert f.reason == expected, (cand, f, message)
+        if expected not in (
+            RANGE,
+            FEASIBLE,
+        ):  # the build's own message (range: ours names the pose)
+            assert f.message == message, (cand, f, message)
         assert f.feasible == (outcome.quality is not None)
         if not f.feasible and f.reason != INPUT:
             assert f.pose and f.pose in f.message, f  # the deciding pose is named
