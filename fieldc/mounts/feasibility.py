@@ -117,8 +117,12 @@ def decide(state: build.State) -> Feasibility:
     bound, _, split, bstatus = kernel.bounded(centres, halves, zeros, never, 0.0, False)
     bad = np.flatnonzero(bstatus)
     if len(bad):
-        refused = _first_round(state, centres[bad], halves[bad], split[bad], near_m, flagged)
-        return refused or by_build(state, near_m, flagged, where)
+        refused, more = _refine_bad(state, centres[bad], halves[bad], split[bad], near_m, flagged)
+        if refused is not None:
+            return refused
+        if more is None:
+            return by_build(state, near_m, flagged, where)
+        bound = np.maximum(bound, more)
 
     limit_mm = m.scanner.model.range_max_m * 1000.0
     error = m.fields.measurement_error_m
@@ -142,13 +146,16 @@ def decide(state: build.State) -> Feasibility:
     return Feasibility(FEASIBLE, "", where, near_m, flagged)
 
 
-def _first_round(state, c, h, split, near_m: float, flagged: bool) -> Feasibility | None:
-    """Refine's first round on the cells whose bound leaves the view or holds the scanner:
-    the build rejects them whatever the groups (their status alone rejects them, and picks
-    the joint to split), checks the exact poses of their corners, then of their halves,
-    and refuses the first poses out of view, with this message. Other rejected cells
-    (by the tolerance) stay in view: they add no such pose. None: nothing refused here."""
-    from fieldc.refine import _corners, _split
+def _refine_bad(state, c, h, split, near_m: float, flagged: bool):
+    """Refine's rounds on the cells whose bound leaves the view or holds the scanner, and
+    on their halves while they do: the build rejects them whatever the groups (their
+    status alone rejects them and picks the joint to split), checks the exact poses of
+    their corners, then of their halves, and refuses the first poses out of view with
+    this message. The other cells it splits (by the tolerance) have bounds in view: they
+    add no such pose. Returns (the refusal, None) or (None, the bound of the clean
+    descendants: (1, n_beams) metres), or (None, None) at refine's depth limit (the
+    build decides)."""
+    from fieldc.refine import MAX_DEPTH, _corners, _split
 
     m = state.machine
     kernel = state.kernel
@@ -156,14 +163,30 @@ def _first_round(state, c, h, split, near_m: float, flagged: bool) -> Feasibilit
     def pose(p) -> str:
         return build.describe_pose(m, p)
 
-    halves_c, _, _ = _split(c, h, np.zeros(len(c), dtype=np.int64), split)
-    for poses in (_corners(c, h), halves_c):
-        _, status, _, _ = kernel.exact(poses, np.zeros(len(poses), dtype=np.int64), 1)
-        out = np.flatnonzero(status & FOV_OUT)
-        if len(out):
-            err = fov_error(poses[out], status[out], pose)
-            return Feasibility(classify(err), str(err), pose(poses[out[0]]), near_m, flagged)
-    return None
+    bound = np.full((1, kernel.beams.n), NONE)
+    depth = 0
+    while True:
+        corners = _corners(c, h)
+        c, h, _ = _split(c, h, np.zeros(len(c), dtype=np.int64), split)
+        for poses in (corners, c):
+            _, status, _, _ = kernel.exact(poses, np.zeros(len(poses), dtype=np.int64), 1)
+            out = np.flatnonzero(status & FOV_OUT)
+            if len(out):
+                err = fov_error(poses[out], status[out], pose)
+                return Feasibility(classify(err), str(err), pose(poses[out[0]]), near_m,
+                                   flagged), None  # fmt: skip
+        depth += 1
+        last = depth >= MAX_DEPTH
+        zeros = np.zeros(len(c), dtype=np.int64)
+        never = np.full((1, kernel.beams.n), np.inf)
+        part, _, split, status = kernel.bounded(c, h, zeros, never, 0.0, last)
+        np.maximum(bound, part, out=bound)
+        bad = np.flatnonzero(status)
+        if not len(bad):
+            return None, bound
+        if last:
+            return None, None
+        c, h, split = c[bad], h[bad], split[bad]
 
 
 def by_build(state: build.State, near_m: float, flagged: bool, where: str) -> Feasibility:
