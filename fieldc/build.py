@@ -273,11 +273,11 @@ def build_machine_file(
         except InputError as exc:
             if state.machine is None:
                 raise
-            raise _located(exc, state.machine) from None
+            raise located(exc, state.machine) from None
     return summarise(state, time.monotonic() - start)
 
 
-def _located(exc: InputError, machine: Machine) -> InputError:
+def located(exc: InputError, machine: Machine) -> InputError:
     """A later stage's problem "key.path: ..." with the key's file:line:col."""
     from fieldc.machine.locate import locate_message
 

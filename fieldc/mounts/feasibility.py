@@ -90,7 +90,19 @@ def widened_halves(machine, halves_deg: np.ndarray) -> np.ndarray:
 
 
 def decide(state: build.State) -> Feasibility:
-    """state: after the build's grid and geometry stages."""
+    """state: after the build's grid and geometry stages. The message is located as
+    `fieldc build` locates it (file:line:col of the key it names)."""
+    from dataclasses import replace
+
+    from fieldc.machine.locate import locate_message
+
+    found = _decide(state)
+    if not found.message:
+        return found
+    return replace(found, message=locate_message(state.machine, found.message))
+
+
+def _decide(state: build.State) -> Feasibility:
     m = state.machine
     kernel = state.kernel
     centres = state.grid.centres_deg

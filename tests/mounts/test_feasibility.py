@@ -47,7 +47,10 @@ def build_reason(text: str, tmp: Path, k: int, whole: bool) -> tuple[str, str]:
         else:
             state = build.State(machine_path=str(path), method="fieldc", out_dir=None)
             for stage in build.STAGES[:-1]:
-                state = stage(state, QUIET)
+                try:
+                    state = stage(state, QUIET)
+                except InputError as exc:  # located as build_machine_file locates it
+                    raise exc if state.machine is None else build.located(exc, state.machine)
     except (InputError, CoverageError) as exc:
         return classify(exc), str(exc).replace(str(path), str(TINY))
     return FEASIBLE, ""
