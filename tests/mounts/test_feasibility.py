@@ -50,7 +50,9 @@ def build_reason(text: str, tmp: Path, k: int, whole: bool) -> tuple[str, str]:
                 try:
                     state = stage(state, QUIET)
                 except InputError as exc:  # located as build_machine_file locates it
-                    raise exc if state.machine is None else build.located(exc, state.machine)
+                    if state.machine is None:
+                        raise
+                    raise build.located(exc, state.machine) from None
     except (InputError, CoverageError) as exc:
         return classify(exc), str(exc).replace(str(path), str(TINY))
     return FEASIBLE, ""

@@ -42,7 +42,8 @@ BAD = [
         "mounts:\n  points: [[0, 1]]\n  model: [LMS151, LMS155]\n",
         "search.yaml:3:19: mounts.model[1]: expected 'LMS111', 'LMS151', 'LMS511', 'TiM781', "
         "'OS32C', 'microScan3-4.0m', 'microScan3-5.5m', 'microScan3-9.0m', 'nanoScan3', "
-        "'outdoorScan3', 'S300', 'PSENscan' or 'RSL400' (a known scanner model), got 'LMS155'; did you mean 'LMS151'?",
+        "'outdoorScan3', 'S300', 'PSENscan' or 'RSL400' (a known scanner model), got 'LMS155'; "
+        "did you mean 'LMS151'?",
     ),
     (
         "mounts:\n  points: [[0, 1]]\n  mirrored: [yes please]\n",
