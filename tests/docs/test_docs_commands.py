@@ -21,6 +21,23 @@ SHELL = ("sh", "bash", "console", "shell", "")
 INDENTED = re.compile(r"^ {4,}(\$ )?(\S*/)?fieldc( |$)")
 
 
+def joined_lines(text: str) -> list[tuple[int, str]]:
+    """(0-based first line, line) of a shell block, a line ending in `\\` joined with the
+    next as the shell joins them."""
+    out: list[tuple[int, str]] = []
+    pending: tuple[int, str] | None = None
+    for k, line in enumerate(text.splitlines()):
+        start, head = pending if pending else (k, "")
+        if line.endswith("\\"):
+            pending = (start, head + line[:-1] + " ")
+            continue
+        pending = None
+        out.append((start, head + line))
+    if pending:
+        out.append(pending)
+    return out
+
+
 def command_lines() -> list[tuple[str, str, bool]]:
     """(where, line, allow_missing) for every fieldc command line of every page."""
     found = []
@@ -29,7 +46,7 @@ def command_lines() -> list[tuple[str, str, bool]]:
         for block in page.blocks:
             if block.language not in SHELL:
                 continue
-            for k, line in enumerate(block.text.splitlines()):
+            for k, line in joined_lines(block.text):
                 found.append((f"{shown(path)}:{block.line + 1 + k}", line, False))
         previous_blank = True
         for n, text in page.prose:
@@ -108,6 +125,13 @@ def test_invocations_are_found_in_shell_lines():
     assert fieldc_invocations("make run && fieldc verify out/a; echo done") == [["verify", "out/a"]]
     assert fieldc_invocations("some-angle-source | fieldc monitor out/a") == [["monitor", "out/a"]]
     assert fieldc_invocations("fieldcx build") == []
+
+
+def test_continued_lines_are_joined():
+    text = "A=1 \\\n  fieldc build \\\n  m.yaml --json\nfieldc verify out/m\n"
+    (first, one), (second, two) = joined_lines(text)
+    assert (first, one.split()) == (0, ["A=1", "fieldc", "build", "m.yaml", "--json"])
+    assert (second, two) == (3, "fieldc verify out/m")
 
 
 def test_running_text_may_leave_out_arguments_but_not_add_options():
