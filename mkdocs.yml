@@ -49,6 +49,7 @@ nav:
   - The machine file:
       - Tutorial: machine-file.md
       - Reference: machine-reference.md
+      - Bounds and the fuzz test: machine-bounds.md
   - How fieldc proves coverage:
       - Coverage and the proof: proof.md
       - Clustering: clustering.md
@@ -58,6 +59,7 @@ nav:
       - fieldc verify: commands/verify.md
       - fieldc report: commands/report.md
       - fieldc upload: commands/upload.md
+      - fieldc export: commands/export.md
       - fieldc emulate: commands/emulate.md
       - fieldc select: commands/select.md
       - fieldc export-c: commands/export-c.md
@@ -65,10 +67,13 @@ nav:
       - Every command's options: commands/reference.md
   - Scanners:
       - Catalog: scanners.md
+      - Certified safety scanners: safety-scanners.md
       - Upload and the emulator: upload.md
   - At run time:
       - Selecting the field: runtime.md
       - Selection modes and SOPAS set-up: selection-modes.md
+      - What the monitor reads (LFErec): lferec.md
+      - What the runtime accepts: runtime-input.md
   - Output folder: output-folder.md
   - Benchmark: benchmark.md
   - Design notes:
