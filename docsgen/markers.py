@@ -3,7 +3,8 @@
 A marker is an HTML comment alone on a line, replaced by what its generator returns:
 
     <!-- fieldc:reference machine -->   the machine-file reference table
-    <!-- fieldc:catalog -->             the scanner catalog table
+    <!-- fieldc:catalog -->             the scanner catalog table (every model, every field)
+    <!-- fieldc:catalog FAMILY -->      one family's models, for reading (measurement, safety)
     <!-- fieldc:options NAME -->        usage, options and exit codes of `fieldc NAME`
     <!-- fieldc:commands -->            every registered command, one section each
     <!-- fieldc:commands-table PAGE -->  one row per registered command, linked into PAGE
@@ -29,6 +30,10 @@ def _reference(args: str) -> str:
     return machine_ref.reference_table()
 
 
+def _catalog(args: str) -> str:
+    return catalog.family_section(args) if args else catalog.catalog_table()
+
+
 def _no_args(make: Callable[[], str]) -> Callable[[str], str]:
     def generate(args: str) -> str:
         if args:
@@ -40,7 +45,7 @@ def _no_args(make: Callable[[], str]) -> Callable[[str], str]:
 
 GENERATORS: dict[str, Callable[[str], str]] = {
     "reference": _reference,
-    "catalog": _no_args(catalog.catalog_table),
+    "catalog": _catalog,
     "options": commands.options_section,
     "commands": _no_args(commands.all_commands),
     "commands-table": commands.commands_table,

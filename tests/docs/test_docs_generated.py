@@ -118,6 +118,53 @@ def test_a_field_added_to_the_catalog_appears(monkeypatch):
     assert "whether the device is a certified safety device" in table
 
 
+def test_each_family_section_has_its_models_and_every_field():
+    from fieldc.catalog import MODELS, ScannerModel
+
+    sections = {f: catalog.family_section(f) for f in catalog.FAMILIES}
+    for name, model in MODELS.items():
+        family = "safety" if model.safety_rated else "measurement"
+        for f, text in sections.items():
+            header = text.splitlines()[0]
+            assert (f"`{name}`" in header) == (f == family), f"{name} in the {f} table"
+    for text in sections.values():  # a row, the shared or unset line, (?) or the notes
+        for f in dataclasses.fields(ScannerModel):
+            if f.name != "name":
+                assert f"`{f.name}`" in text, f.name
+    safety = sections["safety"]
+    # the OS32C's figures: 3 m unconfirmed, 70 zone sets confirmed, no reflector figure
+    assert "| `protective_range_m` | 3 (?) |" in safety
+    assert "| `field_sets` | 70 |" in safety
+    assert "| `reflector_supplement_m` | - |" in safety
+    assert "`field_variables` 0" in safety  # the same for every safety model
+    measurement = sections["measurement"]
+    assert "| `error_m` | 0.06 | 0.06 | 0.064 | 0.06 (?) |" in measurement
+    assert "Set for none of these models: `protective_range_m`" in measurement
+    assert "- `TiM781`: measurement error 60 mm is unconfirmed (?). Sources: TiM781" in measurement
+
+
+def test_a_field_set_for_one_safety_model_becomes_a_row(monkeypatch):
+    import fieldc.catalog as cat
+
+    @dataclasses.dataclass(frozen=True)
+    class Wider(cat.ScannerModel):
+        muting: int | None = None  # muting inputs the device has
+
+    models = {n: Wider(**dataclasses.asdict(m)) for n, m in cat.MODELS.items()}
+    models["S300"] = dataclasses.replace(models["S300"], muting=2)
+    monkeypatch.setattr(cat, "ScannerModel", Wider)
+    monkeypatch.setattr(cat, "MODELS", models)
+    safety = catalog.family_section("safety")
+    row = next(line for line in safety.splitlines() if line.startswith("| `muting` |"))
+    assert row.split(" | ")[7] == "2" and row.endswith("| muting inputs the device has |")
+    assert "`muting`" in catalog.family_section("measurement").split("Set for none")[1]
+
+
+def test_an_unknown_family_is_an_error():
+    with pytest.raises(ValueError, match="fieldc:catalog knows measurement, safety"):
+        expand("<!-- fieldc:catalog lidar -->\n", "page.md")
+
+
 def test_catalog_values_for_people():
     assert catalog.fmt_value((Fraction(1, 3),)) == "1/3"
     assert catalog.fmt_value((("host", 10), ("inputs", 4))) == "host: 10, inputs: 4"
