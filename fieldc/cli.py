@@ -119,5 +119,9 @@ from fieldc.export.commands import export  # noqa: E402
 
 main.add_command(export)
 
+from fieldc.mounts.commands import mounts  # noqa: E402
+
+main.add_command(mounts)
+
 if __name__ == "__main__":  # pragma: no cover
     main()

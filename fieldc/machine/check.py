@@ -44,7 +44,7 @@ FOOTPRINTS = ("wedge", "ray")  # fields.footprint
 OUTSIDE = ("stop", "fallback")  # outside
 GRID_TOLERANCE_DEG = 1e-6  # fov ends within this of the device's beam grid snap onto it
 
-TOP_KEYS = ("name", "arm", "scanner", "fields", "clustering", "switching", "outside")
+TOP_KEYS = ("name", "arm", "scanner", "fields", "clustering", "switching", "outside", "mounts")
 ARM_KEYS = ("base", "joints")
 JOINT_KEYS = ("name", "range", "step", "max_speed", "link")
 LINK_KEYS = ("length", "width", "outline")
