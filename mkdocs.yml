@@ -64,10 +64,12 @@ nav:
       - fieldc select: commands/select.md
       - fieldc export-c: commands/export-c.md
       - fieldc monitor: commands/monitor.md
+      - fieldc mounts: commands/mounts.md
       - Every command's options: commands/reference.md
   - Scanners:
       - Catalog: scanners.md
       - Certified safety scanners: safety-scanners.md
+      - Where to mount the scanner: mounts.md
       - Upload and the emulator: upload.md
   - At run time:
       - Selecting the field: runtime.md

@@ -46,11 +46,29 @@ def loader_key_paths() -> list[str]:
     return paths
 
 
+# keys the machine checker accepts but leaves to another command's checker (not in KEYS)
+ELSEWHERE = {
+    "mounts": Row(
+        "mounts",
+        "mapping",
+        "",
+        "none",
+        "the search file's keys ([Searching scanner mounts](mounts.md#the-search-space))",
+        "The search space of `fieldc mounts`, checked by it; `fieldc build` accepts the "
+        "section and does not use it.",
+    ),
+}
+
+
 def rows() -> tuple[Row, ...]:
-    """One row per key of fieldc.machine.schema.KEYS, in its order."""
+    """One row per key of fieldc.machine.schema.KEYS, in its order, then the sections of
+    ELSEWHERE that the checker accepts and KEYS does not describe."""
     from fieldc.machine.schema import KEYS
 
-    return tuple(Row(k.path, k.kind, k.unit, k.default, k.bounds, k.description) for k in KEYS)
+    own = [Row(k.path, k.kind, k.unit, k.default, k.bounds, k.description) for k in KEYS]
+    known, accepted = {r.path for r in own}, set(loader_key_paths())
+    extra = [r for path, r in ELSEWHERE.items() if path in accepted and path not in known]
+    return tuple(own + extra)
 
 
 def reference_table() -> str:

@@ -9,8 +9,9 @@ A marker is an HTML comment alone on a line, replaced by what its generator retu
     <!-- fieldc:commands -->            every registered command, one section each
     <!-- fieldc:commands-table PAGE -->  one row per registered command, linked into PAGE
 
-The markers `yaml-fragment` and `yaml-error` (above a YAML block) are read by the docs
-tests and left in place (an HTML comment shows nothing). Any other marker is an error.
+The markers `yaml-fragment`, `yaml-search` and `yaml-error` (above a YAML block) are read
+by the docs tests and left in place (an HTML comment shows nothing). Any other marker is
+an error.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from collections.abc import Callable
 from docsgen import catalog, commands, machine_ref
 
 MARKER = re.compile(r"^<!--\s*fieldc:(?P<name>[a-z][a-z0-9-]*)(?P<args>[^>]*?)\s*-->[ \t]*$", re.M)
-FOR_TESTS = ("yaml-fragment", "yaml-error")
+FOR_TESTS = ("yaml-fragment", "yaml-error", "yaml-search")
 
 
 def _reference(args: str) -> str:

@@ -4,6 +4,8 @@
 - a whole machine file (no marker): it must load;
 - `<!-- fieldc:yaml-fragment -->` above it: a piece of a machine file; merged into
   machines/paper-3link.yaml (mappings merged, anything else replaced), it must load;
+- `<!-- fieldc:yaml-search -->` above it: a search file of `fieldc mounts` (a `mounts:`
+  section); it must pass the search checker (fieldc.mounts.space.check_search_text);
 - `<!-- fieldc:yaml-error FILE -->` above it: an error example; loading it as FILE must
   fail, and every problem the loader reports must appear, as the loader words it, in the
   next code block of the page (the message shown beside it).
@@ -22,7 +24,7 @@ from fieldc.errors import InputError
 from fieldc.machine import check_machine_text
 
 BASE = ROOT / "machines" / "paper-3link.yaml"
-KINDS = (None, "yaml-fragment", "yaml-error")
+KINDS = (None, "yaml-fragment", "yaml-error", "yaml-search")
 
 
 def yaml_blocks() -> list[tuple[Block, Block | None]]:
@@ -66,6 +68,10 @@ def check_block(block: Block, after: Block | None, folder: Path) -> None:
         check_machine_text(block.text, block.where)
     elif kind == "yaml-fragment":
         load_fragment(block.text, folder)
+    elif kind == "yaml-search":
+        from fieldc.mounts.space import check_search_text
+
+        check_search_text(block.text, block.where)
     else:
         assert args, f"{block.where}: yaml-error names the file its message shows"
         with pytest.raises(InputError) as exc:
@@ -122,6 +128,13 @@ def test_a_fragment_is_checked_with_the_machine_it_joins(tmp_path):
     text = "<!-- fieldc:yaml-fragment -->\n```yaml\nfields:\n  count: 11\n```\n"
     ((block, after),) = _page(tmp_path, text)
     with pytest.raises(InputError, match="offers at most 10 fields"):
+        check_block(block, after, tmp_path)
+
+
+def test_a_search_with_a_wrong_key_fails(tmp_path):
+    text = "<!-- fieldc:yaml-search -->\n```yaml\nmounts:\n  positon: {x: [0], y: [1]}\n```\n"
+    ((block, after),) = _page(tmp_path, text)
+    with pytest.raises(InputError, match="did you mean 'position'"):
         check_block(block, after, tmp_path)
 
 
