@@ -234,6 +234,6 @@ def read_record(body: bytes, dialect: str = "b") -> Record:
         raise DeviceError(
             "the scanner's LFErec record holds no field: no fields or evaluation cases are "
             "configured in the scanner; upload the build (fieldc upload), then set up the "
-            "evaluation cases (README: one-time setup)"
+            "evaluation cases (docs: selection-modes.md)"
         )
     return record
