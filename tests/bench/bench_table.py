@@ -17,6 +17,7 @@ SECTIONS = {
     "stages": "   the thor build by stage (staged_build.py: fieldc build's stages, one by one)",
     "scaling": "4. scaling: build time over grid sizes (in-process, warm)",
     "paper": "5. fieldc build --method paper on the 1.1 M-cell paper-3link grid (subprocess)",
+    "mounts": "6. fieldc mounts on machines/thor-mounts.yaml (24 candidates; 1 and 2 workers)",
 }
 
 

@@ -1,9 +1,8 @@
-"""5. `fieldc mounts` on machines/thor-mounts.yaml: candidates per second on 1 and 2
+"""6. `fieldc mounts` on machines/thor-mounts.yaml: candidates per second on 1 and 2
 local workers (a 24-candidate part of the shipped search, no full builds), and the
 estimate's error against full proved builds of 10 feasible candidates.
 
-The rows are printed; they join the session's table when bench_table.SECTIONS has a
-"mounts" section (the lead merges it)."""
+The rows are printed and join the session's table (bench_table.SECTIONS["mounts"])."""
 
 from __future__ import annotations
 
