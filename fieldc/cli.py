@@ -78,7 +78,8 @@ def emit_json(data: object) -> None:
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON on stdout.")
 def build(machine_file: str, out_dir: str | None, method: str, quiet: bool, as_json: bool):
     """Build MACHINE_FILE into an output folder: machine.yaml, fields.json, lookup.json,
-    certificate.json, fields.cola, summary.txt, report.html."""
+    certificate.json, fields.cola (LMS/TiM models only) and report.html; the summary goes to
+    stderr (--json: stdout)."""
     from fieldc.build import build_machine_file
     from fieldc.progress import Progress
 

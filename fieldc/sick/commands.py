@@ -133,7 +133,7 @@ def _read_control(scanner) -> None:
 
 def _listen(value: str) -> tuple[str, int]:
     host, sep, port = value.rpartition(":")
-    if not sep or not port.isdigit() or not host:
+    if not sep or not (port.isascii() and port.isdigit()) or not host:
         raise click.BadParameter(f"expected HOST:PORT, got {value!r}")
     return host, int(port)
 

@@ -269,3 +269,14 @@ def test_emulate_passes_the_event_interval_on(monkeypatch):
     assert seen["event_interval_s"] == 0.05
     bad = CliRunner().invoke(main, ["emulate", "--event-interval", "0"])
     assert bad.exit_code == 2 and "--event-interval" in bad.output
+
+
+@pytest.mark.parametrize("value", ["127.0.0.1:\u0662\u0661\u0661\u0662", "127.0.0.1:2_112", ":2112"])
+def test_emulate_listen_takes_ascii_digits_only(value):
+    from click.testing import CliRunner
+
+    from fieldc.cli import main
+
+    result = CliRunner().invoke(main, ["emulate", "--listen", value])
+    assert result.exit_code == 2
+    assert "expected HOST:PORT" in result.output
