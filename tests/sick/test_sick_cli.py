@@ -271,7 +271,10 @@ def test_emulate_passes_the_event_interval_on(monkeypatch):
     assert bad.exit_code == 2 and "--event-interval" in bad.output
 
 
-@pytest.mark.parametrize("value", ["127.0.0.1:\u0662\u0661\u0661\u0662", "127.0.0.1:2_112", ":2112"])
+ARABIC_INDIC_2112 = "\u0662\u0661\u0661\u0662"
+
+
+@pytest.mark.parametrize("value", ["127.0.0.1:" + ARABIC_INDIC_2112, "127.0.0.1:2_112", ":2112"])
 def test_emulate_listen_takes_ascii_digits_only(value):
     from click.testing import CliRunner
 
