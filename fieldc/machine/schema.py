@@ -155,6 +155,9 @@ KEYS: tuple[KeySpec, ...] = (
             limits=Bound(ge=0.0, le=MAX_LATENCY_S)),
     KeySpec("outside", "choice", "", "stop", "stop or fallback",
             "Poses outside the joint box: stop, or reserve the last field for all of them."),
+    KeySpec("mounts", "mapping", "", "none", "the search file's keys (docs: mounts.md)",
+            "The search space of `fieldc mounts`, checked by it; `fieldc build` accepts "
+            "the section and does not use it."),
 )  # fmt: skip
 
 SPECS: dict[str, KeySpec] = {k.path: k for k in KEYS}

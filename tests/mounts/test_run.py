@@ -129,12 +129,15 @@ def test_ctrl_c_exits_130_and_leaves_the_old_folder(tmp_path: Path, tiny: Path):
     out.mkdir()
     (out / "ranking.json").write_text('{"format": "fieldc.mounts/1"}')  # an earlier search
     slow = tmp_path / "slow.yaml"
-    slow.write_text(tiny.read_text().replace("step: 20.0", "step: 1.0"))
+    # both joints finer: about 12 s of search on an idle machine, then full builds, so the
+    # SIGINT at 8 s lands in the middle of the search, however fast the machine
+    text = tiny.read_text().replace("step: 20.0", "step: 0.5")
+    slow.write_text(text.replace("step: 30.0", "step: 0.5"))
     proc = subprocess.Popen(
         [FIELDC, "mounts", str(slow), "--workers", "1", "-o", str(out)],
         stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
-    time.sleep(12)
+    time.sleep(8)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
