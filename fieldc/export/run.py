@@ -3,9 +3,6 @@ atomically (a temporary folder renamed into place, as the build's)."""
 
 from __future__ import annotations
 
-import os
-import shutil
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -14,6 +11,7 @@ import numpy as np
 from fieldc.errors import InputError, Problem
 from fieldc.export import cases, dxf, manifest, os32c, svg, table
 from fieldc.export.polygon import FieldPolygon, field_polygon
+from fieldc.outdir.atomic import replace_folder
 from fieldc.outdir.files import read_json
 
 FORMATS = ("os32c", "csv", "dxf", "svg")
@@ -161,24 +159,4 @@ def _write(target: Path, files: dict[str, bytes]) -> None:
                 f"{target}: exists and is not a fieldc export folder; refusing to replace it "
                 "(choose another -o)"
             )
-    target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.tmp-", dir=target.parent))
-    old: Path | None = None
-    try:
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o777 & ~umask)
-        for name, data in files.items():
-            (tmp / name).write_bytes(data)
-        if target.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-", dir=target.parent))
-            os.rmdir(old)
-            os.rename(target, old)
-        os.rename(tmp, target)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        if old is not None and old.exists() and not target.exists():
-            os.rename(old, target)
-        raise
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
+    replace_folder(target, files)
