@@ -291,6 +291,44 @@ def _exact_cells(centres, arm, geo, ub, uc, n_chunks):
 
 
 @nb.njit(cache=True, parallel=True)
+def _exact_mm(centres, arm, geo, ub, uc, col_of, error_m, limit, out, n_chunks):
+    """Exact requirements of every pose as whole millimetres into out (n, k) uint16: out[p,
+    col_of[i]] = ceil((r + error_m) * 1000) capped at limit, r the requirement on beam i
+    rounded to float32 (as exact_cells gives it), 0 = nothing; col_of (n_beams,) int64,
+    -1 for a beam without a column. Returns (status bits of all poses or-ed, whether
+    some pose reached a beam without a column)."""
+    n, n_joints = centres.shape
+    n_beams = geo[4]
+    status = np.zeros(n_chunks, dtype=np.int64)
+    outside = np.zeros(n_chunks, dtype=np.bool_)
+    zero = np.zeros(n_joints)
+    never = np.full(n_beams, -np.inf)
+    for t in nb.prange(n_chunks):
+        scratch = _scratch(n_beams, arm[0].shape[0], n_joints)
+        buf = scratch[0]
+        for k in range(t * n // n_chunks, (t + 1) * n // n_chunks):
+            row = out[k]
+            row[:] = 0
+            lo, hi, st, _ = _cell_requirements(
+                centres[k], zero, False, arm, geo, ub, uc, scratch, never
+            )
+            status[t] |= st
+            for i in range(lo, hi + 1):
+                r = np.float64(np.float32(buf[i]))
+                buf[i] = NONE
+                if r > -1.0:
+                    j = col_of[i]
+                    if j < 0:
+                        outside[t] = True
+                    else:
+                        row[j] = min(math.ceil((r + error_m) * 1000.0), limit)
+    st_all = 0
+    for t in range(n_chunks):
+        st_all |= status[t]
+    return st_all, outside.any()
+
+
+@nb.njit(cache=True, parallel=True)
 def _bounded_pass(centres, halves, group, n_groups, lower, tol, accept_all, arm, geo, ub, uc,
                   n_chunks):  # fmt: skip
     """Bounded requirements of cells (every pose of the cell's box). A cell whose bound
@@ -446,6 +484,18 @@ class Kernel:
         """exact_cells and each pose's status bits: ((n, n_beams) float32, (n,) int64)."""
         c = self._rad(centres_deg)
         return _exact_cells(c, self.arm, self.geo, self.ub, self.uc, _n_chunks(len(c)))
+
+    def exact_mm_into(self, centres_rad: np.ndarray, col_of: np.ndarray, error_m: float,
+                      limit: int, out: np.ndarray) -> tuple[int, bool]:  # fmt: skip
+        """exact_cells of poses (n, n_joints) in RADIANS (C-contiguous float64) as uint16
+        millimetres, measurement error added, rounded up, capped at limit, into out (n,
+        k) on the columns col_of ((n_beams,) int64, -1 = no column); no (n, n_beams)
+        temporary. Returns (status bits of all poses or-ed, whether a pose reached a beam
+        without a column)."""
+        st, outside = _exact_mm(centres_rad, self.arm, self.geo, self.ub, self.uc, col_of,
+                                float(error_m), int(limit), out,
+                                _n_chunks(len(centres_rad)))  # fmt: skip
+        return int(st), bool(outside)
 
     def bounded(self, centres_deg, halves_deg, group, lower, tol_m: float, accept_all=False):
         """Bounded requirements of cells (centres_deg, halves_deg: (n, n_joints) degrees).

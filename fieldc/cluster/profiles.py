@@ -95,24 +95,25 @@ def corner_profiles(
 ) -> Profiles:
     """cell_profiles_mm on the beams `columns` (default all): the other columns must be
     0 for every pose (a superset of the beams reached, see reached_beams); a pose that
-    reaches one of them is a bug (AssertionError), never a silent loss."""
+    reaches one of them is a bug (AssertionError), never a silent loss.
+
+    One pass of the exact kernel straight into uint16 millimetres (Kernel.exact_mm_into),
+    a vertex plane of the first joint at a time into buffers reused from plane to plane:
+    no (n, n_beams) float temporaries, no fresh memory per plane."""
     step = advance if advance is not None else (lambda share, note: None)
     error_m = machine.fields.measurement_error_m
     n_all = kernel.beams.n
     cols = np.arange(n_all, dtype=np.int64) if columns is None else np.asarray(columns, np.int64)
-    full = len(cols) == n_all
     n_beams = len(cols)
-    in_view = [True]
+    col_of = np.full(n_all, -1, dtype=np.int64)
+    col_of[cols] = np.arange(n_beams)
+    status = [0]
 
-    def requirements_mm(poses: np.ndarray) -> np.ndarray:
-        req, status = kernel.exact_cells_status(poses)
-        if status.any():
-            in_view[0] = False
-        if full:
-            return _to_mm(req, error_m)
-        if _reaches_outside(req, cols):
+    def requirements_mm(poses_rad: np.ndarray, out: np.ndarray) -> None:
+        st, outside = kernel.exact_mm_into(poses_rad, col_of, error_m, MM_LIMIT, out)
+        status[0] |= st
+        if outside:
             raise AssertionError("a pose reaches a beam outside the columns given")
-        return _to_mm_nb(req, cols, float(error_m), MM_LIMIT)
 
     if block is not None and n_blocks == len(centres_deg):
         if (block == np.arange(n_blocks)).all():
@@ -121,43 +122,79 @@ def corner_profiles(
         out = np.empty((len(centres_deg), n_beams), dtype=np.uint16)
         chunk = 16384
         for s in range(0, len(centres_deg), chunk):
-            out[s : s + chunk] = requirements_mm(centres_deg[s : s + chunk])
+            part = np.radians(np.ascontiguousarray(centres_deg[s : s + chunk], dtype=np.float64))
+            requirements_mm(part, out[s : s + chunk])
             step(min(chunk, len(centres_deg) - s) / len(centres_deg), "requirements")
-        return Profiles(out, cols, in_view[0])
-    # vertex planes of the first joint, two at a time; then the other joints' corners,
-    # one joint at a time (the maximum over a box's corners is separable)
+        return Profiles(out, cols, status[0] == 0)
+    # vertex planes of the first joint; then the other joints' corners, one joint at a
+    # time (the maximum over a box's corners is separable)
     edges = _edges(machine.arm)
     rest = np.meshgrid(*edges[1:], indexing="ij") if len(edges) > 1 else []
-    rest_v = np.stack([m.ravel() for m in rest], axis=1) if rest else np.zeros((1, 0))
+    n_vert = math.prod(len(e) for e in edges[1:])
+    poses_deg = np.empty((n_vert, len(edges)))
+    for j, m in enumerate(rest):
+        poses_deg[:, j + 1] = m.ravel()
+    poses_rad = np.empty_like(poses_deg)
     vshape = tuple(len(e) for e in edges[1:])
     n_rest = math.prod(counts[1:])
+    planes = [np.empty((n_vert, n_beams), dtype=np.uint16) for _ in range(2)]
+    work = [np.empty(n_vert * n_beams, dtype=np.uint16) for _ in range(2)]
 
-    def plane(a0: float) -> np.ndarray:
-        poses = np.hstack([np.full((len(rest_v), 1), a0), rest_v])
-        return requirements_mm(poses).reshape(*vshape, n_beams)
+    def plane(a0: float, out: np.ndarray) -> None:
+        poses_deg[:, 0] = a0
+        np.radians(poses_deg, out=poses_rad)
+        requirements_mm(poses_rad, out)
 
     if block is None:
         out = np.empty((len(centres_deg), n_beams), dtype=np.uint16)
     else:
         out = np.zeros((n_blocks, n_beams), dtype=np.uint16)
-    prev = plane(edges[0][0])
+    slab_out = np.empty((n_rest, n_beams), dtype=np.uint16)
+    prev, nxt = planes
+    plane(edges[0][0], prev)
     for i in range(counts[0]):
-        nxt = plane(edges[0][i + 1])
-        slab = np.maximum(prev, nxt)
-        for axis in range(len(vshape)):
-            lo = [slice(None)] * slab.ndim
-            hi = [slice(None)] * slab.ndim
-            lo[axis] = slice(0, -1)
-            hi[axis] = slice(1, None)
-            slab = np.maximum(slab[tuple(lo)], slab[tuple(hi)])
-        rows = slice(i * n_rest, (i + 1) * n_rest)
-        if block is None:
-            out[rows] = slab.reshape(n_rest, n_beams)
-        else:
-            _max_into(out, block[rows], slab.reshape(n_rest, n_beams))
-        prev = nxt
+        plane(edges[0][i + 1], nxt)
+        rows = out[i * n_rest : (i + 1) * n_rest] if block is None else slab_out
+        _box_max(prev, nxt, vshape, n_beams, work[0], work[1], rows)
+        if block is not None:
+            _max_into(out, block[i * n_rest : (i + 1) * n_rest], slab_out)
+        prev, nxt = nxt, prev
         step(1 / counts[0], f"corner requirements {i + 1}/{counts[0]}")
-    return Profiles(out, cols, in_view[0])
+    return Profiles(out, cols, status[0] == 0)
+
+
+def _box_max(prev, nxt, vshape, n_beams, a, b, rows) -> None:
+    """rows (n_rest, n_beams) = each box's maximum over its corners, from the two vertex
+    planes prev, nxt (n_vert, n_beams) bounding it along the first joint: the maximum
+    of the two, then along each further joint in turn (a, b: flat scratch buffers of
+    at least n_vert * n_beams)."""
+    shape = list(vshape)
+    bufs = (a, b)
+    src = a[: math.prod(shape) * n_beams]
+    np.maximum(prev.reshape(-1), nxt.reshape(-1), out=src)
+    for axis in range(len(shape)):
+        outer = math.prod(shape[:axis])
+        inner = math.prod(shape[axis + 1 :]) * n_beams
+        length = shape[axis]
+        shape[axis] = length - 1
+        if axis == len(shape) - 1:
+            dst = rows.reshape(-1)
+        else:
+            dst = bufs[(axis + 1) % 2][: outer * (length - 1) * inner]
+        _pair_max(src.reshape(outer, length, inner), dst.reshape(outer, length - 1, inner))
+        src = dst
+    if not vshape:
+        rows.reshape(-1)[:] = src
+
+
+@nb.njit(cache=True, parallel=True)
+def _pair_max(src, dst):
+    """dst[o, l, :] = max(src[o, l, :], src[o, l + 1, :])."""
+    for o in nb.prange(src.shape[0]):
+        for ln in range(dst.shape[1]):
+            x, y, d = src[o, ln], src[o, ln + 1], dst[o, ln]
+            for q in range(d.shape[0]):
+                d[q] = max(x[q], y[q])
 
 
 @nb.njit(cache=True)
