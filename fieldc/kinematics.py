@@ -27,9 +27,18 @@ def joint_positions_m(arm: Arm, angles_deg: np.ndarray) -> np.ndarray:
     return out
 
 
+COM_CHUNK = 1 << 15  # poses per step of centre_of_mass_m: small temporaries, reused
+
+
 def centre_of_mass_m(arm: Arm, angles_deg: np.ndarray) -> np.ndarray:
-    """Paper eq. 2: mean of the joint positions and the tool tip: (n_poses, 2) metres."""
-    return joint_positions_m(arm, angles_deg).mean(axis=1)
+    """Paper eq. 2: mean of the joint positions and the tool tip: (n_poses, 2) metres.
+    In chunks of COM_CHUNK poses (the same values: every operation is per pose), so
+    that a million poses do not take fresh memory for every temporary."""
+    angles = np.asarray(angles_deg, dtype=np.float64)
+    out = np.empty((len(angles), 2))
+    for s in range(0, len(angles), COM_CHUNK):
+        out[s : s + COM_CHUNK] = joint_positions_m(arm, angles[s : s + COM_CHUNK]).mean(axis=1)
+    return out
 
 
 def link2plane(arm: Arm, angles_deg: np.ndarray, points_link_m: np.ndarray, link: int):

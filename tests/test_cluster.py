@@ -436,6 +436,46 @@ def test_profiles_keep_every_beam_a_corner_reaches(small):
         cluster.corner_profiles(m, kernel, grid.centres_deg, counts, columns=short)
 
 
+def test_sampled_columns_that_miss_a_beam_are_redone_over_every_vertex(small, monkeypatch):
+    from fieldc.cluster import profiles
+
+    m, kernel = small.machine, small.kernel
+    counts = grid_counts(m.arm, small.centres_deg)
+    exact = profiles.reached_beams(m, kernel, counts, exact=True)
+    sampled = profiles.reached_beams(m, kernel, counts)
+    assert set(exact.tolist()) <= set(sampled.tolist())  # the margin covers it here
+    want = refine_groups(m, small.centres_deg, 4, small.kernel)
+    calls = []
+    real = profiles.reached_beams
+
+    def short_sample(machine, kern, cnt, *, exact=False):
+        calls.append(exact)
+        got = real(machine, kern, cnt, exact=exact)
+        return got if exact else got[len(got) // 2 :]  # misses half the beams
+
+    monkeypatch.setattr(cluster, "reached_beams", short_sample)
+    got = refine_groups(m, small.centres_deg, 4, small.kernel)
+    assert calls == [False, True]
+    np.testing.assert_array_equal(got, want)
+
+
+@settings(max_examples=60, deadline=None)
+@given(instances(max_items=200), st.integers(1, 7))
+def test_group_statistics_match_their_definition(inst, chunks):
+    from fieldc.cluster.search import _stats
+
+    prof, _, group, k = inst
+    nb_ = prof.shape[1]
+    m1, n1, m2 = (np.zeros((k, nb_), dtype=np.int64) for _ in range(3))
+    _stats(prof, group, k, m1, n1, m2, chunks)
+    for a in range(k):
+        for i in range(nb_):
+            col = prof[group == a, i].astype(np.int64)
+            assert m1[a, i] == col.max() and n1[a, i] == (col == col.max()).sum()
+            below = col[col < col.max()]
+            assert m2[a, i] == (below.max() if len(below) else 0)
+
+
 def test_binned_kmeans_reaches_scikit_learns_objective(monkeypatch):
     from sklearn.cluster import KMeans
 

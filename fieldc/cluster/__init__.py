@@ -50,6 +50,7 @@ from fieldc.cluster.blocks import (
 )
 from fieldc.cluster.kmeans import kmeans_groups, renumber
 from fieldc.cluster.profiles import (
+    ColumnsMissed,
     _beams_in_use,
     cell_profiles_mm,
     corner_profiles,
@@ -138,18 +139,17 @@ def refine_groups(
     n_finest = int(finest.max()) + 1
     # before the profiles: its temporaries would otherwise add to the build's peak memory
     com = centre_of_mass_m(machine.arm, centres_deg)
+
     # progress: half for the requirements, half for the levels of the search
-    reached = reached_beams(machine, kernel, counts) if counts is not None else None
-    corners = corner_profiles(
-        machine,
-        kernel,
-        centres_deg,
-        counts,
-        finest,
-        n_finest,
-        lambda share, note: advance(share / 2, note),
-        reached,
-    )
+    def profiles(exact: bool):
+        reached = reached_beams(machine, kernel, counts, exact=exact) if counts else None
+        return corner_profiles(machine, kernel, centres_deg, counts, finest, n_finest,
+                               lambda share, note: advance(share / 2, note), reached)  # fmt: skip
+
+    try:
+        corners = profiles(exact=False)
+    except ColumnsMissed:  # the sampled columns missed a beam: all vertices, again
+        corners = profiles(exact=True)
     profiles_mm = _beams_in_use(corners.mm)
     del corners  # profiles_mm is its array, compacted: no other reference may remain
     k = max(1, min(count, n))

@@ -70,6 +70,10 @@ def cell_profiles_mm(
     return corner_profiles(machine, kernel, centres_deg, counts, block, n_blocks, advance).mm
 
 
+class ColumnsMissed(AssertionError):
+    """A pose reached a beam outside the columns corner_profiles was given."""
+
+
 @dataclass(frozen=True)
 class Profiles:
     """mm: (n_items, len(columns)) uint16, the requirement profiles (cell_profiles_mm) on
@@ -95,7 +99,7 @@ def corner_profiles(
 ) -> Profiles:
     """cell_profiles_mm on the beams `columns` (default all): the other columns must be
     0 for every pose (a superset of the beams reached, see reached_beams); a pose that
-    reaches one of them is a bug (AssertionError), never a silent loss.
+    reaches one of them raises ColumnsMissed, never a silent loss.
 
     One pass of the exact kernel straight into uint16 millimetres (Kernel.exact_mm_into),
     a vertex plane of the first joint at a time into buffers reused from plane to plane:
@@ -113,7 +117,7 @@ def corner_profiles(
         st, outside = kernel.exact_mm_into(poses_rad, col_of, error_m, MM_LIMIT, out)
         status[0] |= st
         if outside:
-            raise AssertionError("a pose reaches a beam outside the columns given")
+            raise ColumnsMissed("a pose reaches a beam outside the columns given")
 
     if block is not None and n_blocks == len(centres_deg):
         if (block == np.arange(n_blocks)).all():
@@ -258,16 +262,34 @@ def _compact_columns(flat, width, used):
             flat[dst + r] = flat[src + used[r]]
 
 
-def reached_beams(machine, kernel, counts) -> np.ndarray:
-    """The beams some corner of the joint grid (counts cells per joint) can reach: (k,)
-    int64 ascending, a superset of the columns of the corner profiles that are not 0
-    (Kernel.reached_beams over every vertex of the grid: beam ranges only, no distances;
-    one vertex plane of the first joint at a time, as cell_profiles_mm takes them)."""
+REACH_STRIDE = 2  # reached_beams' sample: every REACH_STRIDE-th vertex per joint, and the last
+REACH_MARGIN = 8  # beams added on each side of every run of beams the sample reaches
+
+
+def reached_beams(machine, kernel, counts, *, exact: bool = False) -> np.ndarray:
+    """The beams some vertex of the joint grid (counts cells per joint) may reach: (k,)
+    int64 ascending, meant as a superset of the columns of the corner profiles that are
+    not 0 (Kernel.reached_beams: beam ranges only, no distances).
+
+    exact: over every vertex. Else (about 1/REACH_STRIDE^n_joints of the work) over a
+    sample of the vertices, every run of reached beams widened by REACH_MARGIN: not
+    certain to be a superset, so corner_profiles checks every pose against it and the
+    caller redoes both exactly when one reaches outside (ColumnsMissed)."""
     edges = _edges(machine.arm)
-    rest = np.meshgrid(*edges[1:], indexing="ij") if len(edges) > 1 else []
+    if not exact:
+        edges = [np.unique(np.append(e[::REACH_STRIDE], e[-1])) for e in edges]
+    rest = np.meshgrid(*edges[1:], indexing="ij") if exact and len(edges) > 1 else []
     rest_v = np.stack([m.ravel() for m in rest], axis=1) if rest else np.zeros((1, 0))
     reached = np.zeros(kernel.beams.n, dtype=np.bool_)
-    for a0 in edges[0]:
+    if not exact:
+        mesh = np.meshgrid(*edges, indexing="ij")
+        reached[kernel.reached_beams(np.stack([m.ravel() for m in mesh], axis=1))] = True
+    for a0 in edges[0] if exact else ():
         poses = np.hstack([np.full((len(rest_v), 1), a0), rest_v])
         reached[kernel.reached_beams(poses)] = True
+    if not exact:
+        hit = np.flatnonzero(reached)
+        for d in range(1, REACH_MARGIN + 1):
+            reached[np.clip(hit - d, 0, None)] = True
+            reached[np.clip(hit + d, None, len(reached) - 1)] = True
     return np.flatnonzero(reached)

@@ -92,18 +92,50 @@ def _shave_round(prof, w, g, k, threads, total: float) -> float:
 @nb.njit(cache=True, parallel=True)
 def _stats(prof, g, k, m1, n1, m2, chunks):
     """Exact per-group per-beam maximum m1, its multiplicity n1 and the largest value
-    below it m2 (0 if none), from scratch; beams in parallel chunks (no shared writes)."""
+    below it m2 (0 if none), from scratch: rows in parallel chunks, each into its own
+    int32 partial (branch-free, so it vectorises), merged in chunk order."""
     n, nb_ = prof.shape
-    m1[:] = 0
-    n1[:] = 0
-    m2[:] = 0
-    chunks = max(1, min(nb_, chunks))
+    chunks = max(1, min(n, chunks))
+    p1 = np.zeros((chunks, k, nb_), dtype=np.int32)
+    pn = np.zeros((chunks, k, nb_), dtype=np.int32)
+    p2 = np.zeros((chunks, k, nb_), dtype=np.int32)
     for t in nb.prange(chunks):
-        lo = t * nb_ // chunks
-        hi = (t + 1) * nb_ // chunks
-        for c in range(n):
+        r1, rn, r2 = p1[t], pn[t], p2[t]
+        for c in range(t * n // chunks, (t + 1) * n // chunks):
             a = g[c]
-            _insert_row(prof[c], lo, hi, m1[a], n1[a], m2[a])
+            _insert_branch_free(prof[c], r1[a], rn[a], r2[a])
+    for a in range(k):
+        for i in range(nb_):
+            m1[a, i] = p1[0, a, i]
+            n1[a, i] = pn[0, a, i]
+            m2[a, i] = p2[0, a, i]
+    for t in range(1, chunks):
+        for a in range(k):
+            for i in range(nb_):
+                y1 = np.int64(p1[t, a, i])
+                if y1 > m1[a, i]:
+                    m2[a, i] = max(np.int64(p2[t, a, i]), m1[a, i])
+                    m1[a, i] = y1
+                    n1[a, i] = pn[t, a, i]
+                elif y1 == m1[a, i]:
+                    n1[a, i] += pn[t, a, i]
+                    m2[a, i] = max(m2[a, i], np.int64(p2[t, a, i]))
+                else:
+                    m2[a, i] = max(m2[a, i], y1)
+
+
+@nb.njit(cache=True, inline="always")
+def _insert_branch_free(p, r1, rn, r2):
+    """_insert_row of a whole row into int32 rows, with selects instead of branches."""
+    for i in range(p.shape[0]):
+        v = np.int32(p[i])
+        a1 = r1[i]
+        a2 = r2[i]
+        gt = v > a1
+        eq = v == a1
+        r2[i] = a1 if gt else (a2 if eq else max(a2, v))
+        r1[i] = max(a1, v)
+        rn[i] = 1 if gt else rn[i] + np.int32(eq)
 
 
 @nb.njit(cache=True, inline="always")
@@ -137,6 +169,11 @@ def _rescan(prof, g, a, i, m1, n1, m2):
 def _removal_area(p, r1, rn, r2, area_a):
     """Area (sum of squares) of a group's field (rows r1, rn, r2) without the item of
     values p; r2 may be stale high within a sweep, which only over-estimates it."""
+    hit = False
+    for i in range(p.shape[0]):  # most items hold no maximum alone: a vectorised test
+        hit |= (rn[i] == 1) & (np.int64(p[i]) == r1[i])
+    if not hit:
+        return area_a
     s = area_a
     for i in range(p.shape[0]):
         if rn[i] == 1 and np.int64(p[i]) == r1[i]:
@@ -198,6 +235,15 @@ def _areas(m1, wsum, area):
     return total
 
 
+@nb.njit(cache=True, inline="always")
+def _area_of(m1, a, area):
+    """area[a] as _areas computes it (the same sum in the same order)."""
+    s = 0.0
+    for i in range(m1.shape[1]):
+        s += float(m1[a, i]) ** 2
+    area[a] = s
+
+
 @nb.njit(cache=True)
 def _search(prof, w, g, k, max_sweeps, stop_gain, chunks):
     """The local search (see local_search); g is updated in place. Returns J per sweep."""
@@ -244,7 +290,8 @@ def _search(prof, w, g, k, max_sweeps, stop_gain, chunks):
             wsum[b] += w[c]
             count[a] -= 1
             count[b] += 1
-            _areas(m1, wsum, area)
+            _area_of(m1, a, area)  # only a's and b's fields changed
+            _area_of(m1, b, area)
             moved += 1
         _stats(prof, g, k, m1, n1, m2, chunks)
         new_total = _areas(m1, wsum, area)
