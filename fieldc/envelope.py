@@ -62,7 +62,7 @@ def _scratch(n_beams, n_pieces, n_joints):
         np.full(n_beams, NONE),
         np.zeros(n_beams, dtype=np.int64),
         np.zeros((n_pieces, n_joints)),
-        np.zeros((10, k)),
+        np.zeros((18, k)),
         np.full(n_beams, NONE),
         np.full(n_beams, NONE),
         np.full(n_beams, NONE),
@@ -203,7 +203,7 @@ def _cell_requirements(c, h, bounded, arm, geo, ub, uc, scratch, enough):
         if caps_ok and not caps_done and i1 >= i0:
             capsule.beams_into(ax, ay, ra, bx, by, rb, tang, tx, i0, i1, geo, ub, uc, piece_c)
         if zono_ok:
-            sweep.hull_beams_into(hx, hy, nh, rz, i0, i1, geo, ub, uc, cand, piece_z)
+            sweep.hull_beams_into(hx, hy, nh, rz, i0, i1, geo, ub, uc, cand, piece_z, sc[10:18])
         for i in range(i0, i1 + 1):
             if caps_ok and zono_ok:
                 v = min(piece_c[i], piece_z[i])

@@ -146,10 +146,13 @@ def hull_span(hx, hy, nh, r, geo):
 
 
 @nb.njit(cache=True)
-def hull_beams_into(hx, hy, nh, r, i0, i1, geo, ub, uc, cand, out):
+def hull_beams_into(hx, hy, nh, r, i0, i1, geo, ub, uc, cand, out, tab):
     """out[i] = the dilated hull's largest distance from P within beam i's footprint for
-    i0 <= i <= i1 (NONE where it misses). cand: (n_beams,) all NONE on entry and exit."""
+    i0 <= i <= i1 (NONE where it misses). cand: (n_beams,) all NONE on entry and exit.
+    Per ray as hull_ray_far, with the terms of every vertex disk and offset edge that do
+    not depend on the ray computed once into tab ((8, >= nh) scratch)."""
     px, py = geo[0], geo[1]
+    _hull_table(px, py, hx, hy, nh, r, tab)
     if geo[7]:
         for k in range(nh):
             dk = math.hypot(hx[k] - px, hy[k] - py)
@@ -157,15 +160,65 @@ def hull_beams_into(hx, hy, nh, r, i0, i1, geo, ub, uc, cand, out):
                 ik = beam_of_point(hx[k], hy[k], geo)
                 if i0 <= ik <= i1 and dk + r > cand[ik]:
                     cand[ik] = dk + r
-        prev = hull_ray_far(px, py, ub[i0, 0], ub[i0, 1], hx, hy, nh, r)
+        prev = _hull_ray_far_table(ub[i0, 0], ub[i0, 1], nh, tab)
         for i in range(i0, i1 + 1):
-            nxt = hull_ray_far(px, py, ub[i + 1, 0], ub[i + 1, 1], hx, hy, nh, r)
+            nxt = _hull_ray_far_table(ub[i + 1, 0], ub[i + 1, 1], nh, tab)
             out[i] = max(prev, nxt, cand[i])
             cand[i] = NONE
             prev = nxt
     else:
         for i in range(i0, i1 + 1):
-            out[i] = hull_ray_far(px, py, uc[i, 0], uc[i, 1], hx, hy, nh, r)
+            out[i] = _hull_ray_far_table(uc[i, 0], uc[i, 1], nh, tab)
+
+
+@nb.njit(cache=True)
+def _hull_table(px, py, hx, hy, nh, r, tab):
+    """hull_ray_far's ray-independent terms: per vertex k the disk's (tab[0:3, k]), per
+    edge k -> k + 1 the offset segment's (tab[3:8, k]; a degenerate edge gets e = 0,
+    which no ray meets, as hull_ray_far skips it)."""
+    for k in range(nh):
+        wx, wy = hx[k] - px, hy[k] - py
+        tab[0, k] = wx
+        tab[1, k] = wy
+        tab[2, k] = wx * wx + wy * wy - r * r
+        tab[5, k] = 0.0
+        tab[6, k] = 0.0
+        if nh < 2:
+            continue
+        k1 = k + 1 if k + 1 < nh else 0
+        ex, ey = hx[k1] - hx[k], hy[k1] - hy[k]
+        ln = math.hypot(ex, ey)
+        if ln == 0.0:
+            continue
+        nx, ny = ey / ln * r, -ex / ln * r  # outward for a counter-clockwise hull
+        dx, dy = (hx[k] + nx) - px, (hy[k] + ny) - py
+        tab[3, k] = dx
+        tab[4, k] = dy
+        tab[5, k] = ex
+        tab[6, k] = ey
+        tab[7, k] = dx * ey - dy * ex
+
+
+@nb.njit(cache=True, inline="always")
+def _hull_ray_far_table(ux, uy, nh, tab) -> float:
+    """hull_ray_far from _hull_table's terms: the same operations, so the same value."""
+    best = NONE
+    for k in range(nh):
+        b = ux * tab[0, k] + uy * tab[1, k]
+        disc = b * b - tab[2, k]
+        if disc >= 0.0:
+            t = b + math.sqrt(disc)
+            if t >= 0.0:
+                best = max(best, t)
+        ex, ey = tab[5, k], tab[6, k]
+        den = ux * ey - uy * ex
+        if den != 0.0:
+            s = (tab[3, k] * uy - tab[4, k] * ux) / den
+            if 0.0 <= s <= 1.0:
+                t = tab[7, k] / den
+                if t >= 0.0:
+                    best = max(best, t)
+    return best
 
 
 @nb.njit(cache=True)
@@ -207,7 +260,8 @@ def _requirements(x, y, r, geo, ub, uc):
     dlo, dhi = hull_span(hx, hy, nh, r, geo)
     i0, i1 = beam_range(dlo, dhi, geo)
     if i1 >= i0:
-        hull_beams_into(hx, hy, nh, r, i0, i1, geo, ub, uc, cand, out)
+        tab = np.empty((8, max(nh, 1)))
+        hull_beams_into(hx, hy, nh, r, i0, i1, geo, ub, uc, cand, out, tab)
     return out, False, in_view(dlo, dhi, geo)
 
 
