@@ -77,6 +77,8 @@ def _start_groups(com, w, block, n_blocks, k, seed) -> np.ndarray:
 
 def _majority(group: np.ndarray, block: np.ndarray, n_blocks: int, k: int) -> np.ndarray:
     """Each block's most common group among its cells: (n_blocks,) int64."""
+    if n_blocks == len(block) and (block == np.arange(n_blocks)).all():
+        return _fill_empty(group.astype(np.int64), k)  # every cell its own block
     votes = np.bincount(block * k + group, minlength=n_blocks * k).reshape(n_blocks, k)
     return _fill_empty(votes.argmax(axis=1).astype(np.int64), k)
 

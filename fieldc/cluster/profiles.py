@@ -23,9 +23,13 @@ def grid_counts(arm: Arm, centres_deg: np.ndarray) -> tuple[int, ...] | None:
     if centres_deg.shape != (math.prod(counts), len(counts)):
         return None
     mids = [0.5 * (e[:-1] + e[1:]) for e in _edges(arm)]
-    mesh = np.meshgrid(*mids, indexing="ij")
-    grid = np.stack([m.ravel() for m in mesh], axis=1)
-    return counts if np.allclose(grid, centres_deg, rtol=0, atol=1e-9) else None
+    for j, mid in enumerate(mids):  # joint by joint: no (n_cells, n_joints) grid built
+        along = [1] * len(counts)
+        along[j] = counts[j]
+        column = centres_deg[:, j].reshape(counts)
+        if not np.allclose(column, mid.reshape(along), rtol=0, atol=1e-9):
+            return None
+    return counts
 
 
 def _edges(arm: Arm) -> list[np.ndarray]:
