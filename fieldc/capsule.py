@@ -41,10 +41,11 @@ def segment_hit(px, py, ux, uy, q0x, q0y, ex, ey) -> float:
     den = ux * ey - uy * ex
     if den != 0.0:
         dx, dy = q0x - px, q0y - py
-        t = (dx * ey - dy * ex) / den
         s = (dx * uy - dy * ux) / den
-        if 0.0 <= s <= 1.0 and t >= 0.0:
-            return t
+        if 0.0 <= s <= 1.0:  # most rays miss: t only for those that meet the line there
+            t = (dx * ey - dy * ex) / den
+            if t >= 0.0:
+                return t
     return NONE
 
 
