@@ -57,6 +57,9 @@ def describe_pose(machine: Machine, angles_deg) -> str:
 
 def load(state: State, progress: Progress) -> State:
     from fieldc.machine import load_machine
+    from fieldc.memory import keep_freed_memory
+
+    keep_freed_memory()  # the stages' temporaries reuse freed memory (fieldc.memory)
 
     machine = load_machine(state.machine_path)
     data = Path(state.machine_path).read_bytes()

@@ -49,6 +49,9 @@ def main() -> None:
     The LMS/TiM scanners it targets are measurement sensors, not certified safety
     devices: fieldc's fields are a "last line of defence" demonstrator on such a device.
     """
+    from fieldc.memory import keep_freed_memory
+
+    keep_freed_memory()  # freed arrays are reused, not handed back (fieldc.memory)
 
 
 def emit_json(data: object) -> None:
