@@ -463,6 +463,42 @@ def test_binned_kmeans_reaches_scikit_learns_objective(monkeypatch):
     finally:
         nb.set_num_threads(before)
     monkeypatch.setattr(km, "EXACT_MAX_POINTS", 1000)
-    monkeypatch.setattr(km, "centre_of_mass_m", lambda arm, c: pts)
-    grouped = km.kmeans_groups(None, pts, 10, 0)
+    grouped = km.kmeans_points(pts, 10, 0)
     assert np.array_equal(grouped, km.renumber(got, pts))
+
+
+def test_kmeans_centres_of_mass_are_kinematics_bit_for_bit():
+    """kmeans.py's compiled centre of mass is fieldc.kinematics' (the same grouping)."""
+    from fieldc.cluster import kmeans as km
+    from fieldc.kinematics import centre_of_mass_m
+
+    m = check_machine_text((ROOT / "machines" / "thor.yaml").read_text(), "thor.yaml")
+    arm = dataclasses.replace(m.arm, base_m=(0.3, -1.7))
+    rng = np.random.default_rng(4)
+    lo = np.array([j.min_deg for j in arm.joints])
+    hi = np.array([j.max_deg for j in arm.joints])
+    poses = lo + (hi - lo) * rng.random((20000, 4))
+    assert np.array_equal(km.centres_of_mass_m(arm, poses), centre_of_mass_m(arm, poses))
+
+
+def test_binned_kmeans_bins_are_numpys():
+    """The compiled binning (one pass, no temporaries) against numpy's unique/bincount
+    written out, bit for bit; points on the far edge go to the last bin."""
+    from fieldc.cluster import kmeans as km
+
+    rng = np.random.default_rng(5)
+    pts = rng.normal(0, 1, (50000, 2)) * [3.0, 0.5]
+    pts[:3] = pts.max(axis=0)
+    lo = pts.min(axis=0)
+    span = float(np.ptp(pts, axis=0).max())
+    b = km.COARSE_BINS
+    q = np.clip(((pts - lo) / span * b).astype(np.int64), 0, b - 1)
+    keys, inv = np.unique(q[:, 0] * b + q[:, 1], return_inverse=True)
+    w = np.bincount(inv.ravel()).astype(np.float64)
+    sums = km._bin_sums(pts, float(lo[0]), float(lo[1]), span, b)
+    used = np.flatnonzero(sums[:, 2])
+    np.testing.assert_array_equal(used, keys)
+    np.testing.assert_array_equal(sums[used, 2], w)
+    for d in (0, 1):
+        np.testing.assert_array_equal(sums[used, d], np.bincount(inv.ravel(), weights=pts[:, d]))
+    np.testing.assert_allclose(km._variances(pts), np.var(pts, axis=0), rtol=1e-12)

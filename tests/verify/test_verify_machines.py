@@ -123,3 +123,49 @@ def test_paper_requirements_match_shapely(tmp_path, mirrored):
     assert ((got > 0) == (want > 0)).all()
     np.testing.assert_allclose(got, want, atol=1e-9)
     assert (got > 0).sum() > 100
+
+
+def test_paper_requirements_on_a_grid_match_shapely(tmp_path):
+    """Grid poses in C order share their first links with their neighbours (the kernel
+    skips a segment equal to the previous pose's in the same group): against shapely,
+    with groups that change inside those runs, and unchanged by shuffling the poses
+    (no runs left) or by other chunkings."""
+    import fieldc.paper as paper
+
+    machine = load_machine(REPO / "machines" / "paper-3link.yaml")
+    joints = machine.arm.joints
+    axes = [np.linspace(j.min_deg, j.max_deg, n) for j, n in zip(joints, (4, 5, 6), strict=True)]
+    poses = np.stack([a.ravel() for a in np.meshgrid(*axes, indexing="ij")], axis=1)
+    rng = np.random.default_rng(9)
+    # runs of one group, then single cells of other groups in the middle of runs
+    group = np.repeat(rng.integers(0, 3, len(poses) // 8 + 1), 8)[: len(poses)]
+    group[rng.choice(len(poses), 20, replace=False)] = rng.integers(0, 3, 20)
+    got = paper_requirements(machine, poses, group, 3)
+    want = _reference_paper(machine, poses, group, 3)
+    assert ((got > 0) == (want > 0)).all() and (got > 0).sum() > 100
+    np.testing.assert_allclose(got, want, atol=1e-9)
+    order = rng.permutation(len(poses))
+    np.testing.assert_array_equal(paper_requirements(machine, poses[order], group[order], 3), got)
+    for chunks in (1, 7):
+        old = paper.N_CHUNKS
+        try:
+            paper.N_CHUNKS = chunks
+            np.testing.assert_array_equal(paper_requirements(machine, poses, group, 3), got)
+        finally:
+            paper.N_CHUNKS = old
+
+
+def test_paper_pose_joints_are_centre_line_joints_bit_for_bit():
+    from fieldc.paper import _pose_joints, centre_line_joints_m
+
+    machine = load_machine(REPO / "machines" / "thor.yaml")
+    rng = np.random.default_rng(10)
+    lo = np.array([j.min_deg for j in machine.arm.joints])
+    hi = np.array([j.max_deg for j in machine.arm.joints])
+    poses = lo + (hi - lo) * rng.random((500, 4))
+    want = centre_line_joints_m(machine, poses)
+    lengths = np.array([j.link.length_m for j in machine.arm.joints])
+    got = np.empty((5, 2))
+    for q in range(len(poses)):
+        _pose_joints(poses, q, lengths, *map(float, machine.arm.base_m), got)
+        assert np.array_equal(got, want[q]), q
