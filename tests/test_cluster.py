@@ -502,3 +502,29 @@ def test_binned_kmeans_bins_are_numpys():
     for d in (0, 1):
         np.testing.assert_array_equal(sums[used, d], np.bincount(inv.ravel(), weights=pts[:, d]))
     np.testing.assert_allclose(km._variances(pts), np.var(pts, axis=0), rtol=1e-12)
+
+
+def test_renumber_is_numpys_order():
+    """renumber's compiled means give numpy's order; where two groups' x means tie (then
+    y decides) it takes numpy's means; empty labels are dropped."""
+    from fieldc.cluster import kmeans as km
+
+    def reference(labels, pts):
+        used = np.unique(labels)
+        means = np.array([pts[labels == u].mean(axis=0) for u in used])
+        order = np.lexsort((means[:, 1], means[:, 0]))
+        new = np.empty(labels.max() + 1, dtype=np.int64)
+        new[used[order]] = np.arange(len(used))
+        return new[labels]
+
+    rng = np.random.default_rng(6)
+    pts = rng.normal(0, 1, (30000, 2))
+    labels = rng.integers(0, 12, len(pts)) * 2  # odd labels empty
+    got = km.renumber(labels, pts)
+    np.testing.assert_array_equal(got, reference(labels, pts))
+    assert got.max() == 11
+    # groups 0 and 1: the same x mean, y in the opposite order of their labels
+    tie = np.array([[1.0, 5.0], [3.0, 5.0], [1.0, -5.0], [3.0, -5.0], [0.0, 0.0]])
+    tl = np.array([0, 0, 1, 1, 2])
+    np.testing.assert_array_equal(km.renumber(tl, tie), [2, 2, 1, 1, 0])
+    np.testing.assert_array_equal(km.renumber(tl, tie), reference(tl, tie))

@@ -101,9 +101,9 @@ def binned_kmeans(points: np.ndarray, k: int, seed: int) -> np.ndarray:
     from threadpoolctl import threadpool_limits
 
     pts = np.ascontiguousarray(points, dtype=np.float64)
-    lo = pts.min(axis=0)
-    span = float(np.ptp(pts, axis=0).max()) or 1.0
-    sums = _bin_sums(pts, float(lo[0]), float(lo[1]), span, COARSE_BINS)
+    lo_x, lo_y, hi_x, hi_y = _bounds(pts)
+    span = max(hi_x - lo_x, hi_y - lo_y) or 1.0
+    sums = _bin_sums(pts, lo_x, lo_y, span, COARSE_BINS)
     used = np.flatnonzero(sums[:, 2])  # the bins in key order (x bin, then y bin)
     w = sums[used, 2]
     means = sums[used, :2] / w[:, None]
@@ -123,6 +123,18 @@ def binned_kmeans(points: np.ndarray, k: int, seed: int) -> np.ndarray:
     final = centres.copy()
     _lloyd_step(pts, final, labels, N_CHUNKS)
     return labels
+
+
+@nb.njit(cache=True, nogil=True)
+def _bounds(points):
+    """(min x, min y, max x, max y) of points (n >= 1, 2), one pass."""
+    lo_x, lo_y = points[0, 0], points[0, 1]
+    hi_x, hi_y = lo_x, lo_y
+    for p in range(1, points.shape[0]):
+        x, y = points[p, 0], points[p, 1]
+        lo_x, hi_x = min(lo_x, x), max(hi_x, x)
+        lo_y, hi_y = min(lo_y, y), max(hi_y, y)
+    return lo_x, lo_y, hi_x, hi_y
 
 
 @nb.njit(cache=True, nogil=True)
@@ -203,10 +215,42 @@ def _lloyd_step(points, centres, labels, n_chunks):
 
 
 def renumber(labels: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Relabel groups 0..k-1 by their mean point (x, then y); drop empty labels."""
-    used = np.unique(labels)
-    means = np.array([points[labels == u].mean(axis=0) for u in used])
+    """Relabel groups 0..k-1 by their mean point (x, then y); drop empty labels.
+
+    The means by one compiled pass; where two groups' means are too close for its
+    rounding to be sure of their order (never seen), by numpy as before, so the numbers
+    are always numpy's."""
+    labels = np.ascontiguousarray(labels, dtype=np.int64)
+    pts = np.ascontiguousarray(points, dtype=np.float64)
+    sums = _group_sums(pts, labels, int(labels.max()) + 1)
+    used = np.flatnonzero(sums[:, 2])
+    means = sums[used, :2] / sums[used, 2:]
     order = np.lexsort((means[:, 1], means[:, 0]))
+    step = np.diff(means[order], axis=0)
+    close = 1e-6 * (float(np.abs(means).max()) + 1e-300)
+    if len(order) > 1 and (np.abs(step[:, 0]) <= close).any():
+        means = np.array([pts[labels == u].mean(axis=0) for u in used])
+        order = np.lexsort((means[:, 1], means[:, 0]))
     new = np.empty(labels.max() + 1, dtype=np.int64)
     new[used[order]] = np.arange(len(used))
-    return new[labels]
+    return _relabel(labels, new)
+
+
+@nb.njit(cache=True, nogil=True)
+def _group_sums(points, labels, k):
+    """(k, 3) [sum x, sum y, count] of points (n, 2) per label in [0, k)."""
+    sums = np.zeros((k, 3))
+    for p in range(points.shape[0]):
+        g = labels[p]
+        sums[g, 0] += points[p, 0]
+        sums[g, 1] += points[p, 1]
+        sums[g, 2] += 1.0
+    return sums
+
+
+@nb.njit(cache=True, nogil=True)
+def _relabel(labels, new):
+    out = np.empty_like(labels)
+    for p in range(labels.shape[0]):
+        out[p] = new[labels[p]]
+    return out
