@@ -5,8 +5,8 @@ Up to EXACT_MAX_POINTS points, scikit-learn's k-means on every point. Above it (
 millions of cells) the same objective is minimised in two steps: scikit-learn's k-means
 (the same settings) on the points binned into at most COARSE_BINS^2 squares (each bin its
 points' mean, weighted by their number), then Lloyd's iterations on every point from
-those centres until no point changes group: a local minimum of the same sum of squared
-distances. On the paper-3link grid with every step / 4 (1.1 M cells) it ends within
+those centres until no point changes group or the centres stop moving (scikit-learn's
+rule): a local minimum of the same sum of squared distances. On the paper-3link grid with every step / 4 (1.1 M cells) it ends within
 0.01 % of scikit-learn's sum on every point (tests/test_cluster.py checks 0.1 % on a
 smaller grid).
 
