@@ -6,9 +6,9 @@ millions of cells) the same objective is minimised in two steps: scikit-learn's 
 (the same settings) on the points binned into at most COARSE_BINS^2 squares (each bin its
 points' mean, weighted by their number), then Lloyd's iterations on every point from
 those centres until no point changes group or the centres stop moving (scikit-learn's
-rule): a local minimum of the same sum of squared distances. On the paper-3link grid with every step / 4 (1.1 M cells) it ends within
-0.01 % of scikit-learn's sum on every point (tests/test_cluster.py checks 0.1 % on a
-smaller grid).
+rule): a local minimum of the same sum of squared distances. On the paper-3link grid
+with every step / 4 (1.1 M cells) it ends within 0.01 % of scikit-learn's sum on every
+point (tests/test_cluster.py checks 0.1 % on a smaller grid).
 
 The centres of mass, the bins and the variances are compiled single passes with no
 temporaries of the points' size (fresh memory is slow to touch); each gives the same bits
