@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import numba as nb
 import numpy as np
-from sklearn.cluster import KMeans
 
 COARSE_BLOCKS = 65536  # the local search starts on at most about this many blocks of cells
 
@@ -70,6 +69,8 @@ def _start_groups(com, w, block, n_blocks, k, seed) -> np.ndarray:
     k = min(k, n_blocks)
     if k == 1:
         return np.zeros(n_blocks, dtype=np.int64)
+    from sklearn.cluster import KMeans  # here: its import alone takes seconds
+
     km = KMeans(n_clusters=k, n_init=1, random_state=seed, max_iter=300, tol=1e-6)
     labels = km.fit_predict(pts, sample_weight=bw).astype(np.int64)
     return _fill_empty(labels, k)
