@@ -134,8 +134,8 @@ def corner_profiles(
             requirements_mm(part, out[s : s + chunk])
             step(min(chunk, len(centres_deg) - s) / len(centres_deg), "requirements")
         return Profiles(out, cols, status[0] == 0)
-    # vertex planes of the first joint; then the other joints' corners, one joint at a
-    # time (the maximum over a box's corners is separable)
+    # vertex planes of the first joint, two at a time: each box's maximum over the
+    # corners in both
     edges = _edges(machine.arm)
     rest = np.meshgrid(*edges[1:], indexing="ij") if len(edges) > 1 else []
     n_vert = math.prod(len(e) for e in edges[1:])
@@ -146,7 +146,7 @@ def corner_profiles(
     vshape = tuple(len(e) for e in edges[1:])
     n_rest = math.prod(counts[1:])
     planes = [np.empty((n_vert, n_beams), dtype=np.uint16) for _ in range(2)]
-    work = [np.empty(n_vert * n_beams, dtype=np.uint16) for _ in range(2)]
+    first, offsets = _box_corners(vshape)
 
     def plane(a0: float, out: np.ndarray) -> None:
         poses_deg[:, 0] = a0
@@ -163,7 +163,7 @@ def corner_profiles(
     for i in range(counts[0]):
         plane(edges[0][i + 1], nxt)
         rows = out[i * n_rest : (i + 1) * n_rest] if block is None else slab_out
-        _box_max(prev, nxt, vshape, n_beams, work[0], work[1], rows)
+        _box_max(prev, nxt, first, offsets, rows)
         if block is not None:
             _max_into(out, block[i * n_rest : (i + 1) * n_rest], slab_out)
         prev, nxt = nxt, prev
@@ -171,38 +171,38 @@ def corner_profiles(
     return Profiles(out, cols, status[0] == 0)
 
 
-def _box_max(prev, nxt, vshape, n_beams, a, b, rows) -> None:
-    """rows (n_rest, n_beams) = each box's maximum over its corners, from the two vertex
-    planes prev, nxt (n_vert, n_beams) bounding it along the first joint: the maximum
-    of the two, then along each further joint in turn (a, b: flat scratch buffers of
-    at least n_vert * n_beams)."""
-    shape = list(vshape)
-    bufs = (a, b)
-    src = a[: math.prod(shape) * n_beams]
-    np.maximum(prev.reshape(-1), nxt.reshape(-1), out=src)
-    for axis in range(len(shape)):
-        outer = math.prod(shape[:axis])
-        inner = math.prod(shape[axis + 1 :]) * n_beams
-        length = shape[axis]
-        shape[axis] = length - 1
-        if axis == len(shape) - 1:
-            dst = rows.reshape(-1)
-        else:
-            dst = bufs[(axis + 1) % 2][: outer * (length - 1) * inner]
-        _pair_max(src.reshape(outer, length, inner), dst.reshape(outer, length - 1, inner))
-        src = dst
-    if not vshape:
-        rows.reshape(-1)[:] = src
+def _box_corners(vshape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """For the boxes of a vertex plane of shape vshape (all joints but the first): each
+    box's first vertex (n_boxes,) and the offsets of its 2^len(vshape) vertices from it,
+    as flat vertex indices (C order), int64."""
+    cells = tuple(n - 1 for n in vshape)
+    strides = [math.prod(vshape[a + 1 :]) for a in range(len(vshape))]
+    idx = np.indices(cells).reshape(len(cells), -1) if cells else np.zeros((0, 1), np.int64)
+    first = (np.asarray(strides, dtype=np.int64)[:, None] * idx).sum(axis=0).astype(np.int64)
+    offsets = np.zeros(1, dtype=np.int64)
+    for st in strides:
+        offsets = np.concatenate([offsets, offsets + st])
+    return first, offsets
+
+
+def _box_max(prev, nxt, first, offsets, rows) -> None:
+    """rows (n_boxes, n_beams) = each box's maximum over its corners, from the two vertex
+    planes prev, nxt (n_vert, n_beams) bounding it along the first joint."""
+    _box_max_nb(prev, nxt, first, offsets, rows)
 
 
 @nb.njit(cache=True, parallel=True)
-def _pair_max(src, dst):
-    """dst[o, l, :] = max(src[o, l, :], src[o, l + 1, :])."""
-    for o in nb.prange(src.shape[0]):
-        for ln in range(dst.shape[1]):
-            x, y, d = src[o, ln], src[o, ln + 1], dst[o, ln]
+def _box_max_nb(prev, nxt, first, offsets, rows):
+    for r in nb.prange(rows.shape[0]):
+        d = rows[r]
+        v0 = first[r]
+        x, y = prev[v0], nxt[v0]
+        for q in range(d.shape[0]):
+            d[q] = max(x[q], y[q])
+        for o in range(1, offsets.shape[0]):
+            x, y = prev[v0 + offsets[o]], nxt[v0 + offsets[o]]
             for q in range(d.shape[0]):
-                d[q] = max(x[q], y[q])
+                d[q] = max(d[q], x[q], y[q])
 
 
 @nb.njit(cache=True)
