@@ -232,7 +232,7 @@ def _reduce(out):
     return res
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True, parallel=True, nogil=True)
 def _exact_pass(centres, group, n_groups, arm, geo, ub, uc, n_chunks):
     """Exact requirements at poses, max-reduced per group: (n_groups, n_beams); per
     pose: status bits, nearest distance, largest requirement."""
@@ -266,7 +266,7 @@ def _exact_pass(centres, group, n_groups, arm, geo, ub, uc, n_chunks):
     return _reduce(out), status, near, far
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True, parallel=True, nogil=True)
 def _exact_cells(centres, arm, geo, ub, uc, n_chunks):
     """Exact requirements of every pose: (n, n_beams) float32 metres, NONE = nothing;
     and each pose's status bits (n,) int64."""
@@ -290,7 +290,7 @@ def _exact_cells(centres, arm, geo, ub, uc, n_chunks):
     return res, status
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True, parallel=True, nogil=True)
 def _exact_mm(centres, arm, geo, ub, uc, col_of, error_m, limit, out, n_chunks):
     """Exact requirements of every pose as whole millimetres into out (n, k) uint16: out[p,
     col_of[i]] = ceil((r + error_m) * 1000) capped at limit, r the requirement on beam i
@@ -328,7 +328,7 @@ def _exact_mm(centres, arm, geo, ub, uc, col_of, error_m, limit, out, n_chunks):
     return st_all, outside.any()
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True, parallel=True, nogil=True)
 def _bounded_pass(centres, halves, group, n_groups, lower, tol, accept_all, arm, geo, ub, uc,
                   n_chunks):  # fmt: skip
     """Bounded requirements of cells (every pose of the cell's box). A cell whose bound
@@ -378,7 +378,7 @@ def _bounded_pass(centres, halves, group, n_groups, lower, tol, accept_all, arm,
     return _reduce(out), reject, split, status
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True, parallel=True, nogil=True)
 def _reached(centres, arm, geo, n_chunks):
     """Beams on which the exact pass could write a requirement for some pose: (n_beams,)
     bool, the union over poses and in-view pieces of the beam ranges _cell_requirements

@@ -43,7 +43,7 @@ def _to_mm(requirements_m: np.ndarray, error_m: float) -> np.ndarray:
     return _to_mm_nb(requirements_m, cols, float(error_m), MM_LIMIT)
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True, parallel=True, nogil=True)
 def _to_mm_nb(req, cols, error_m, limit):
     """_to_mm of the columns cols of req: (n, len(cols)) uint16."""
     out = np.zeros((req.shape[0], cols.shape[0]), dtype=np.uint16)
@@ -191,7 +191,7 @@ def _box_max(prev, nxt, first, offsets, rows) -> None:
     _box_max_nb(prev, nxt, first, offsets, rows)
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True, parallel=True, nogil=True)
 def _box_max_nb(prev, nxt, first, offsets, rows):
     for r in nb.prange(rows.shape[0]):
         d = rows[r]

@@ -89,7 +89,7 @@ def _shave_round(prof, w, g, k, threads, total: float) -> float:
     return total
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True, parallel=True, nogil=True)
 def _stats(prof, g, k, m1, n1, m2, chunks):
     """Exact per-group per-beam maximum m1, its multiplicity n1 and the largest value
     below it m2 (0 if none), from scratch: rows in parallel chunks, each into its own
@@ -213,7 +213,7 @@ def _best_target(prof, w, c, a, k, m1, n1, m2, area, wsum, bar):
     return best_b, best
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True, parallel=True, nogil=True)
 def _propose(prof, w, g, k, m1, n1, m2, area, wsum, count, bar, target):
     for c in nb.prange(prof.shape[0]):
         a = g[c]
@@ -244,7 +244,7 @@ def _area_of(m1, a, area):
     area[a] = s
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _search(prof, w, g, k, max_sweeps, stop_gain, chunks):
     """The local search (see local_search); g is updated in place. Returns J per sweep."""
     n, nb_ = prof.shape
@@ -306,7 +306,7 @@ def _search(prof, w, g, k, max_sweeps, stop_gain, chunks):
 # ---- shave moves: a group's field shrinks on one beam when its top cells all leave ----
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True, parallel=True, nogil=True)
 def _top_lists(prof, g, k, depth, chunks):
     """Per group and beam the `depth` largest values and their items, largest first (ties:
     lower item first): vals, items (k, n_beams, depth) int64; lens (k, n_beams)."""
@@ -335,7 +335,7 @@ def _top_lists(prof, g, k, depth, chunks):
     return vals, items, lens
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True, parallel=True, nogil=True)
 def _shave_candidates(prof, w, k, count, vals, items, lens, m1, area, wsum):
     """For every group a and beam i: the best number s of a's top items on beam i to move
     out (each to the group where it costs least, fields growing as they arrive) and the
@@ -437,7 +437,7 @@ def _contains(arr, n, x):
     return False
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _force_moves(prof, w, g, k, movers, m1, wsum):
     """Move the listed items (all of one group a) each to the other group where it costs
     least, fields growing as they arrive. m1 (k, n_beams): the exact fields, wsum (k,):
