@@ -1,5 +1,6 @@
 """fieldc.memory: after keep_freed_memory() a freed large array stays with the process
-(glibc does not hand it back), and the next array of that size reuses it."""
+(glibc does not hand it back), the next array of that size reuses it, and numpy no
+longer advises huge pages."""
 
 from __future__ import annotations
 
@@ -23,6 +24,7 @@ CHILD = textwrap.dedent(
     keep = sys.argv[1] == "keep"
     if keep:
         assert keep_freed_memory() and keep_freed_memory()  # once, then cached
+        assert not np._core.multiarray._get_madvise_hugepage()  # no huge-page advice
     a = np.ones(64 << 17)  # 64 MiB, touched
     before = rss_kb()
     del a
