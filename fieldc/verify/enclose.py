@@ -24,9 +24,9 @@ import threading
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
-import shapely
 
 from fieldc.verify.arm import beam_geometry, motion_bound_m, to_plane
+from fieldc.verify.polygons import from_closed_rings, polygons
 from fieldc.verify.region import RESOLUTION_M
 from fieldc.verify.setup import Setup
 from fieldc.verify.swept import (
@@ -39,7 +39,7 @@ from fieldc.verify.swept import (
 from fieldc.verify.zonotope import (
     first_order_hulls,
     remainder_m,
-    rounded_polygons,
+    rounded_rings,
     rounded_slack_m,
 )
 
@@ -178,7 +178,7 @@ class Context:
                 )
             )
             ex = polygon_slack_m(coords, *self.slack_args(rows[miss]))
-            ok3, slack3 = self.judge(rows[miss], ex, lambda sub: shapely.polygons(coords[sub]))
+            ok3, slack3 = self.judge(rows[miss], ex, lambda sub: polygons(coords[sub]))
             ok[miss] = ok2 & ok3
             slack[miss] = np.maximum(slack[miss], np.minimum(slack2, slack3))
         return ok, slack
@@ -201,8 +201,8 @@ class Context:
         return self.judge(
             rows,
             exact,
-            lambda sub: shapely.polygons(
-                rounded_polygons(hull[sub], count[sub], rho_z[sub], SEGMENTS)
+            lambda sub: from_closed_rings(
+                rounded_rings(hull[sub], count[sub], rho_z[sub], SEGMENTS)
             ),
         )
 
@@ -258,12 +258,10 @@ class Context:
                 z = ~use_caps[sub]
                 if z.any():
                     r = sub[z]
-                    out[z] = shapely.polygons(
-                        rounded_polygons(hull[r], count[r], rho_z[r], SEGMENTS)
-                    )
+                    out[z] = from_closed_rings(rounded_rings(hull[r], count[r], rho_z[r], SEGMENTS))
                 if (~z).any():
                     r = sub[~z]
-                    out[~z] = shapely.polygons(tapered_capsules_m(at[r], ra[r], bt[r], rb[r]))
+                    out[~z] = polygons(tapered_capsules_m(at[r], ra[r], bt[r], rb[r]))
                 return out
 
             o, sl = self.judge(rows, exact, polygon_of)

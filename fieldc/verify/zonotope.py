@@ -42,9 +42,9 @@ def remainder_m(
 
 
 @nb.njit(cache=True, inline="always")
-def _zonotope_into(cx, cy, joints, q, ng, h, pts, start, gx, gy, ga) -> int:
+def _zonotope_into(cx, cy, joints, q, ng, h, pts, start, gx, gy, ga, order) -> int:
     """The 2 ng corners of zonotope p + sum_j [-h_j, h_j] g_j, g_j = i (p - J_j), into
-    pts[start:] (gx, gy, ga: scratch (ng,)); returns how many were written."""
+    pts[start:] (gx, gy, ga, order: scratch (ng,)); returns how many were written."""
     sx, sy = cx, cy
     for j in range(ng):
         x = -(cy - joints[q, j, 1]) * h[q, j]
@@ -54,7 +54,7 @@ def _zonotope_into(cx, cy, joints, q, ng, h, pts, start, gx, gy, ga) -> int:
         gx[j], gy[j], ga[j] = x, y, math.atan2(y, x)
         sx -= x
         sy -= y
-    order = np.argsort(ga)
+    _argsort_into(ga, ng, order)
     k = start
     x, y = sx, sy
     for t in range(ng):
@@ -71,32 +71,44 @@ def _zonotope_into(cx, cy, joints, q, ng, h, pts, start, gx, gy, ga) -> int:
 
 
 @nb.njit(cache=True, inline="always")
-def _hull_into(pts, n, out) -> int:
-    """Convex hull (monotone chain, counter-clockwise, no repeated or collinear corners)
-    of pts[:n] into out (room for n + 1); returns the corner count (1 if all coincide)."""
-    idx = np.arange(n)
-    for i in range(1, n):  # insertion sort by (x, y)
+def _argsort_into(keys, n, order) -> None:
+    """order[:n] = np.argsort(keys[:n]) without allocating: a stable insertion sort,
+    which is what numba's argsort does below 16 keys (no NaN here: atan2 of numbers)."""
+    if n > 15:
+        order[:n] = np.argsort(keys[:n])
+        return
+    for i in range(n):
+        v = keys[i]
         j = i
-        while j > 0:
-            a, b = idx[j - 1], idx[j]
-            if pts[a, 0] > pts[b, 0] or (pts[a, 0] == pts[b, 0] and pts[a, 1] > pts[b, 1]):
-                idx[j - 1], idx[j] = b, a
-                j -= 1
-            else:
-                break
+        while j > 0 and v < keys[order[j - 1]]:
+            order[j] = order[j - 1]
+            j -= 1
+        order[j] = i
+
+
+@nb.njit(cache=True, inline="always")
+def _hull_into(pts, n, out, xs, ys) -> int:
+    """Convex hull (monotone chain, counter-clockwise, no repeated or collinear corners)
+    of pts[:n] into out (room for n + 1; xs, ys: scratch (n,)); returns the corner count
+    (1 if all coincide)."""
+    for i in range(n):  # insertion sort by (x, y), the points themselves
+        x, y = pts[i, 0], pts[i, 1]
+        j = i
+        while j > 0 and (xs[j - 1] > x or (xs[j - 1] == x and ys[j - 1] > y)):
+            xs[j], ys[j] = xs[j - 1], ys[j - 1]
+            j -= 1
+        xs[j], ys[j] = x, y
     k = 0
     for t in range(n):
-        p = idx[t]
-        while k >= 2 and _cross(out, k, pts[p, 0], pts[p, 1]) <= 0.0:
+        while k >= 2 and _cross(out, k, xs[t], ys[t]) <= 0.0:
             k -= 1
-        out[k, 0], out[k, 1] = pts[p, 0], pts[p, 1]
+        out[k, 0], out[k, 1] = xs[t], ys[t]
         k += 1
     lower = k + 1
     for t in range(n - 2, -1, -1):
-        p = idx[t]
-        while k >= lower and _cross(out, k, pts[p, 0], pts[p, 1]) <= 0.0:
+        while k >= lower and _cross(out, k, xs[t], ys[t]) <= 0.0:
             k -= 1
-        out[k, 0], out[k, 1] = pts[p, 0], pts[p, 1]
+        out[k, 0], out[k, 1] = xs[t], ys[t]
         k += 1
     k -= 1  # the last point repeats the first
     if k == 2 and out[0, 0] == out[1, 0] and out[0, 1] == out[1, 1]:
@@ -122,28 +134,36 @@ def first_order_hulls(points, joints, ng, h):
     hull = np.empty((n, cap, 2))
     count = np.empty(n, dtype=np.int64)
     pts = np.empty((cap, 2))
+    xs, ys = np.empty(cap), np.empty(cap)
     gx, gy, ga = np.empty(ng), np.empty(ng), np.empty(ng)
+    order = np.empty(ng, dtype=np.int64)
     for q in range(n):
         k = 0
         for v in range(n_pts):
             k += _zonotope_into(
-                points[q, v, 0], points[q, v, 1], joints, q, ng, h, pts, k, gx, gy, ga
+                points[q, v, 0], points[q, v, 1], joints, q, ng, h, pts, k, gx, gy, ga, order
             )
-        c = _hull_into(pts, k, hull[q])
+        c = _hull_into(pts, k, hull[q], xs, ys)
         for t in range(c, cap):
             hull[q, t, 0], hull[q, t, 1] = hull[q, c - 1, 0], hull[q, c - 1, 1]
         count[q] = c
     return hull, count
 
 
-@nb.njit(cache=True, nogil=True)
 def rounded_polygons(hull, count, rho, segments):
     """The hull dilated by rho (n,), arcs circumscribed: every arc of angle theta gets
     ceil(segments * theta / 2 pi) tangent segments with corners at rho / cos(step / 2).
     Returns (n, segments + cap, 2) corners, padded by repeating the last."""
+    return rounded_rings(hull, count, rho, segments)[:, :-1]
+
+
+@nb.njit(cache=True, nogil=True)
+def rounded_rings(hull, count, rho, segments):
+    """rounded_polygons' corners as closed rings: (n, segments + cap + 1, 2), the last
+    corner repeating the first (fieldc.verify.polygons.from_closed_rings)."""
     n, cap = hull.shape[0], hull.shape[1]
     slots = segments + cap
-    out = np.empty((n, slots, 2))
+    out = np.empty((n, slots + 1, 2))
     two_pi = 2.0 * math.pi
     for q in range(n):
         k = count[q]
@@ -172,6 +192,8 @@ def rounded_polygons(hull, count, rho, segments):
                 w += 1
         for t in range(w, slots):
             out[q, t, 0], out[q, t, 1] = out[q, w - 1, 0], out[q, w - 1, 1]
+    for q in range(n):
+        out[q, slots, 0], out[q, slots, 1] = out[q, 0, 0], out[q, 0, 1]
     return out
 
 
