@@ -224,6 +224,26 @@ def motion_bound_m(
     return out
 
 
+@nb.njit(cache=True, inline="always")
+def segments_into(angles_deg, q, base, lengths, link, va, vb, jx, jy, cs, sn, out) -> None:
+    """Plane piece ends of pose angles_deg[q] into out (S, 4): eq. 1 as Chain.frames and
+    to_plane. jx, jy: scratch (n_joints + 1,); cs, sn: scratch (n_joints,)."""
+    n_joints = angles_deg.shape[1]
+    jx[0], jy[0] = base[0], base[1]
+    phi = 0.0
+    for j in range(n_joints):
+        phi += math.radians(angles_deg[q, j])
+        cs[j], sn[j] = math.cos(phi), math.sin(phi)
+        jx[j + 1] = jx[j] + lengths[j] * cs[j]
+        jy[j + 1] = jy[j] + lengths[j] * sn[j]
+    for s in range(link.shape[0]):
+        m = link[s]
+        out[s, 0] = jx[m] + cs[m] * va[s, 0] - sn[m] * va[s, 1]
+        out[s, 1] = jy[m] + sn[m] * va[s, 0] + cs[m] * va[s, 1]
+        out[s, 2] = jx[m] + cs[m] * vb[s, 0] - sn[m] * vb[s, 1]
+        out[s, 3] = jy[m] + sn[m] * vb[s, 0] + cs[m] * vb[s, 1]
+
+
 @nb.njit(cache=True, parallel=True)
 def _segments(angles_deg, base, lengths, link, va, vb):
     n, n_joints = angles_deg.shape
@@ -233,19 +253,7 @@ def _segments(angles_deg, base, lengths, link, va, vb):
         jy = np.empty(n_joints + 1)
         cs = np.empty(n_joints)
         sn = np.empty(n_joints)
-        jx[0], jy[0] = base[0], base[1]
-        phi = 0.0
-        for j in range(n_joints):
-            phi += math.radians(angles_deg[q, j])
-            cs[j], sn[j] = math.cos(phi), math.sin(phi)
-            jx[j + 1] = jx[j] + lengths[j] * cs[j]
-            jy[j + 1] = jy[j] + lengths[j] * sn[j]
-        for s in range(link.shape[0]):
-            m = link[s]
-            out[q, s, 0] = jx[m] + cs[m] * va[s, 0] - sn[m] * va[s, 1]
-            out[q, s, 1] = jy[m] + sn[m] * va[s, 0] + cs[m] * va[s, 1]
-            out[q, s, 2] = jx[m] + cs[m] * vb[s, 0] - sn[m] * vb[s, 1]
-            out[q, s, 3] = jy[m] + sn[m] * vb[s, 0] + cs[m] * vb[s, 1]
+        segments_into(angles_deg, q, base, lengths, link, va, vb, jx, jy, cs, sn, out[q])
     return out
 
 

@@ -43,7 +43,8 @@ from fieldc.verify.zonotope import (
     rounded_slack_m,
 )
 
-CHUNK = 8192  # cells per work unit
+CHUNK = 8192  # cells per work unit, at most
+MIN_CHUNK = 256  # cells per work unit, at least (smaller batches are split 4 per worker)
 MIN_RADIUS_M = 1e-6  # keeps every polygon two-dimensional
 DISPUTE_M = RESOLUTION_M  # shapely's resolution: a polygon leaving the region by more is disputed
 
@@ -82,21 +83,36 @@ class Evaluator:
         self.pool.shutdown()
 
     def run(self, centres_deg, halves_deg, field, links):
-        n = len(field)
-        starts = list(range(0, n, CHUNK))
-        ok = np.ones((n, self.links), dtype=bool)
-        slack = np.full((n, self.links), np.inf)
-        if not starts:
-            return ok, slack
-        sl = [slice(a, a + CHUNK) for a in starts]
-        parts = self.pool.map(
-            lambda x: self._chunk(centres_deg[x], halves_deg[x], field[x], links), sl
-        )
-        for x, (o, sk, counts) in zip(sl, parts, strict=True):
-            ok[x], slack[x] = o, sk
-            for k, v in counts.items():
-                self.counts[k] += v
-        return ok, slack
+        return self.run_many([((centres_deg, halves_deg), field, links)])[0]
+
+    def run_many(self, jobs):
+        """Several batches at once, every chunk of every batch shared among the workers.
+
+        jobs: [(boxes, field (n,), links)], boxes either (centres_deg, halves_deg), each
+        (n, n_joints), or lookup cells: (n,) flat C-order indices, their widened boxes
+        made chunk by chunk (Setup.cell_boxes). Returns [(ok, slack_m)] as run."""
+        total = sum(len(field) for _, field, _ in jobs)
+        size = min(CHUNK, max(MIN_CHUNK, -(-total // (4 * self.workers))))
+        out, tasks = [], []
+        for k, (_, field, _) in enumerate(jobs):
+            n = len(field)
+            out.append((np.ones((n, self.links), dtype=bool), np.full((n, self.links), np.inf)))
+            tasks += [(k, slice(a, a + size)) for a in range(0, n, size)]
+
+        def work(task):
+            k, x = task
+            boxes, field, links = jobs[k]
+            if isinstance(boxes, tuple):
+                centres, halves = boxes[0][x], boxes[1][x]
+            else:
+                centres, halves = self.s.cell_boxes(boxes[x])
+            return self._chunk(centres, halves, field[x], links)
+
+        for (k, x), (o, sk, counts) in zip(tasks, self.pool.map(work, tasks), strict=True):
+            out[k][0][x], out[k][1][x] = o, sk
+            for name, v in counts.items():
+                self.counts[name] += v
+        return out
 
     def _chunk(self, centres_deg, halves_deg, field, links):
         s = self.s

@@ -23,7 +23,7 @@ import math
 import numba as nb
 import numpy as np
 
-from fieldc.verify.arm import Beams, beam_geometry, device_units
+from fieldc.verify.arm import Beams, Chain, Pieces, beam_geometry, device_units, segments_into
 
 NOTHING = -1.0  # requirement of a beam that sees no part of the arm
 INSIDE = 1.0e9  # fov overshoot (beam units) when the scanner lies inside a piece
@@ -157,6 +157,163 @@ def _excess(segs, radius, px, py, geo, wedge, error_m, fields_m, field_of_pose, 
 
 
 @nb.njit(cache=True, parallel=True)
+def _excess_at(
+    angles,
+    base,
+    lengths,
+    link,
+    va,
+    vb,
+    radius,
+    px,
+    py,
+    geo,
+    wedge,
+    error_m,
+    fields_m,
+    field_of_pose,
+    n_chunks,
+):
+    """_excess of the poses angles (n, n_joints) degrees, each pose's pieces placed on
+    the fly (fieldc.verify.arm.segments_into) instead of read from an (n, S, 4) array."""
+    n_poses, n_joints = angles.shape
+    n = fields_m.shape[1]
+    excess = np.full(n_poses, -np.inf)
+    beam = np.full(n_poses, -1, dtype=np.int64)
+    over = np.zeros(n_poses)
+    per = (n_poses + n_chunks - 1) // n_chunks
+    caps = fields_m - error_m
+    for c in nb.prange(n_chunks):
+        req = np.full(n, NOTHING)
+        seg = np.empty((link.shape[0], 4))
+        jx, jy = np.empty(n_joints + 1), np.empty(n_joints + 1)
+        cs, sn = np.empty(n_joints), np.empty(n_joints)
+        for q in range(c * per, min(n_poses, (c + 1) * per)):
+            segments_into(angles, q, base, lengths, link, va, vb, jx, jy, cs, sn, seg)
+            f = field_of_pose[q]
+            o, lo, hi = _pose_into(req, seg, radius, px, py, geo, wedge, caps[f])
+            over[q] = o
+            for i in range(lo, hi + 1):
+                if req[i] >= 0.0:
+                    e = req[i] + error_m - fields_m[f, i]
+                    if e > excess[q]:
+                        excess[q] = e
+                        beam[q] = i
+                req[i] = NOTHING
+    return excess, beam, over
+
+
+@nb.njit(cache=True, parallel=True)
+def _grid_excess(
+    point,
+    field_of_pose,
+    shape,
+    edges,
+    edge_start,
+    base,
+    lengths,
+    link,
+    va,
+    vb,
+    radius,
+    px,
+    py,
+    geo,
+    wedge,
+    error_m,
+    fields_m,
+    n_chunks,
+):
+    """_excess of grid points: point (n,) flat C-order indices into the grid of shape
+    (n_joints,) points per joint, joint j's angles edges[edge_start[j]:].
+
+    The requirements of links 0..m at a pose depend only on joints 0..m (and, through
+    the caps, on the field): per chunk they are kept, per link m and field, for the last
+    grid point's joints 0..m, and used again while those stay (grid points come in C
+    order, the last joint fastest). Per beam a requirement is a maximum over pieces, the
+    fov overshoot a maximum and the beams touched a range, so the pieces can be taken
+    in any grouping: the numbers are those of _excess."""
+    n_poses = point.shape[0]
+    n_joints = shape.shape[0]
+    n_fields, n = fields_m.shape
+    n_pieces = link.shape[0]
+    excess = np.full(n_poses, -np.inf)
+    beam = np.full(n_poses, -1, dtype=np.int64)
+    over = np.zeros(n_poses)
+    per = (n_poses + n_chunks - 1) // n_chunks
+    caps = fields_m - error_m
+    stride = np.ones(n_joints, dtype=np.int64)
+    for j in range(n_joints - 2, -1, -1):
+        stride[j] = stride[j + 1] * shape[j + 1]
+    first = np.zeros(n_joints + 1, dtype=np.int64)  # link m's pieces: first[m]:first[m + 1]
+    for m in range(n_joints):
+        first[m + 1] = first[m]
+        for s in range(n_pieces):
+            if link[s] == m:
+                first[m + 1] += 1
+    levels = n_joints - 1
+    for c in nb.prange(n_chunks):
+        req = np.full(n, NOTHING)
+        seg = np.empty((n_pieces, 4))
+        ang = np.empty((1, n_joints))
+        jx, jy = np.empty(n_joints + 1), np.empty(n_joints + 1)
+        cs, sn = np.empty(n_joints), np.empty(n_joints)
+        kept = np.full((max(levels, 1), n_fields, n), NOTHING)
+        key = np.full((max(levels, 1), n_fields), -1, dtype=np.int64)
+        k_over = np.zeros((max(levels, 1), n_fields))
+        k_lo = np.full((max(levels, 1), n_fields), n, dtype=np.int64)
+        k_hi = np.full((max(levels, 1), n_fields), -1, dtype=np.int64)
+        for q in range(c * per, min(n_poses, (c + 1) * per)):
+            p = point[q]
+            f = field_of_pose[q]
+            for j in range(n_joints):
+                ang[0, j] = edges[edge_start[j] + (p // stride[j]) % shape[j]]
+            segments_into(ang, 0, base, lengths, link, va, vb, jx, jy, cs, sn, seg)
+            o, lo, hi = 0.0, n, -1
+            fresh = False
+            for m in range(levels):
+                prefix = p // stride[m]
+                if fresh or key[m, f] != prefix:
+                    fresh = True
+                    row = kept[m, f]
+                    for i in range(k_lo[m, f], k_hi[m, f] + 1):
+                        row[i] = NOTHING
+                    for i in range(lo, hi + 1):
+                        row[i] = kept[m - 1, f, i]
+                    om, lm, hm = _pose_into(
+                        row,
+                        seg[first[m] : first[m + 1]],
+                        radius[first[m] : first[m + 1]],
+                        px,
+                        py,
+                        geo,
+                        wedge,
+                        caps[f],
+                    )
+                    key[m, f] = prefix
+                    k_over[m, f] = max(o, om)
+                    k_lo[m, f] = min(lo, lm)
+                    k_hi[m, f] = max(hi, hm)
+                o, lo, hi = k_over[m, f], k_lo[m, f], k_hi[m, f]
+            if levels > 0:
+                for i in range(lo, hi + 1):
+                    req[i] = kept[levels - 1, f, i]
+            om, lm, hm = _pose_into(
+                req, seg[first[levels] :], radius[first[levels] :], px, py, geo, wedge, caps[f]
+            )
+            over[q] = max(o, om)
+            lo, hi = min(lo, lm), max(hi, hm)
+            for i in range(lo, hi + 1):
+                if req[i] >= 0.0:
+                    e = req[i] + error_m - fields_m[f, i]
+                    if e > excess[q]:
+                        excess[q] = e
+                        beam[q] = i
+                req[i] = NOTHING
+    return excess, beam, over
+
+
+@nb.njit(cache=True, parallel=True)
 def _requirements(segs, radius, px, py, geo, wedge, n_beams):
     n_poses = segs.shape[0]
     req = np.full((n_poses, n_beams), NOTHING)
@@ -204,6 +361,78 @@ def pose_excess_m(
         float(error_m),
         np.ascontiguousarray(fields_m, dtype=np.float64),
         np.ascontiguousarray(field_of_pose, dtype=np.int64),
+        n_chunks,
+    )
+
+
+def pose_excess_at(
+    chain: Chain,
+    pieces: Pieces,
+    angles_deg: np.ndarray,
+    beams: Beams,
+    error_m: float,
+    fields_m: np.ndarray,
+    field_of_pose: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """pose_excess_m of the poses angles_deg (n, n_joints) degrees, the same numbers,
+    without the (n, S, 4) array of piece ends (each pose's are placed in a scratch)."""
+    angles = np.ascontiguousarray(angles_deg, dtype=np.float64)
+    n_chunks = max(1, min(len(angles), 4 * nb.get_num_threads()))
+    return _excess_at(
+        angles,
+        chain.base_m,
+        chain.lengths_m,
+        pieces.link,
+        pieces.va_m,
+        pieces.vb_m,
+        np.ascontiguousarray(pieces.radius_m, dtype=np.float64),
+        float(beams.position_m[0]),
+        float(beams.position_m[1]),
+        _geo(beams),
+        bool(beams.wedge),
+        float(error_m),
+        np.ascontiguousarray(fields_m, dtype=np.float64),
+        np.ascontiguousarray(field_of_pose, dtype=np.int64),
+        n_chunks,
+    )
+
+
+def grid_excess_m(
+    chain: Chain,
+    pieces: Pieces,
+    edges_deg: tuple[np.ndarray, ...],
+    point: np.ndarray,
+    beams: Beams,
+    error_m: float,
+    fields_m: np.ndarray,
+    field_of_pose: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """pose_excess_m of grid points, the same numbers: point (n,) flat C-order indices
+    into the grid whose joint j takes the angles edges_deg[j] (degrees); best in C order
+    (what a pose's first links reach is kept while their joints stay). Pieces must come
+    link by link (fieldc.verify.arm.pieces_of)."""
+    if (np.diff(pieces.link) < 0).any():
+        raise ValueError("pieces must be ordered by link")
+    point = np.ascontiguousarray(point, dtype=np.int64)
+    n_chunks = max(1, min(len(point), 4 * nb.get_num_threads()))
+    return _grid_excess(
+        point,
+        np.ascontiguousarray(field_of_pose, dtype=np.int64),
+        np.array([len(e) for e in edges_deg], dtype=np.int64),
+        np.concatenate([np.asarray(e, dtype=np.float64) for e in edges_deg]),
+        np.concatenate([[0], np.cumsum([len(e) for e in edges_deg])[:-1]]).astype(np.int64),
+        chain.base_m,
+        chain.lengths_m,
+        pieces.link,
+        pieces.va_m,
+        pieces.vb_m,
+        np.ascontiguousarray(pieces.radius_m, dtype=np.float64),
+        float(beams.position_m[0]),
+        float(beams.position_m[1]),
+        _geo(beams),
+        bool(beams.wedge),
+        float(error_m),
+        np.ascontiguousarray(fields_m, dtype=np.float64),
         n_chunks,
     )
 

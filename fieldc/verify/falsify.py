@@ -9,12 +9,12 @@ a nanometre) or leaves the field of view.
 
 from __future__ import annotations
 
-import itertools
 from dataclasses import dataclass
 
+import numba as nb
 import numpy as np
 
-from fieldc.verify.exact import pose_excess_m
+from fieldc.verify.exact import grid_excess_m, pose_excess_at
 from fieldc.verify.proof import EXCESS_EPS_M, MAX_REPORTED, _pose_report
 from fieldc.verify.setup import Setup
 
@@ -49,49 +49,105 @@ def random_poses(setup: Setup, n: int, rng: np.random.Generator) -> np.ndarray:
 def corner_tests(setup: Setup) -> tuple[np.ndarray, np.ndarray]:
     """Every distinct (grid point, field of a cell having that corner):
     poses (k, n_joints) degrees, fields (k,)."""
-    counts = setup.build.counts
-    n_joints = len(counts)
-    grid_shape = tuple(c + 1 for c in counts)
-    padded = np.pad(
-        setup.build.field_of_cell.reshape(counts).astype(np.int16), 1, constant_values=-1
-    )
-    # for grid point g and corner offset o, the cell g - o (or -1 outside the grid)
-    around = np.stack(
-        [
-            padded[
-                tuple(slice(1 - o, 1 - o + n) for o, n in zip(offset, grid_shape, strict=True))
-            ].ravel()
-            for offset in itertools.product((0, 1), repeat=n_joints)
-        ],
-        axis=1,
-    )
-    around.sort(axis=1)
-    fresh = np.ones(around.shape, dtype=bool)
-    fresh[:, 1:] = around[:, 1:] != around[:, :-1]
-    point, slot = np.nonzero(fresh & (around >= 0))
+    point, field = corner_pairs(setup)
+    return grid_poses(setup, point), field
+
+
+def corner_pairs(setup: Setup) -> tuple[np.ndarray, np.ndarray]:
+    """corner_tests as (flat grid point index (k,), field (k,)): grid points in C order,
+    each one's distinct fields ascending."""
+    counts = np.array(setup.build.counts, dtype=np.int64)
+    cells = np.ascontiguousarray(setup.build.field_of_cell, dtype=np.int64)
+    per_point = _corner_fields(cells, counts, None)
+    start = np.zeros(len(per_point) + 1, dtype=np.int64)
+    np.cumsum(per_point, out=start[1:])
+    out = np.empty(int(start[-1]), dtype=np.int64)
+    _corner_fields(cells, counts, (start, out))
+    point = np.repeat(np.arange(len(per_point), dtype=np.int64), per_point)
+    return point, out
+
+
+def grid_poses(setup: Setup, point: np.ndarray) -> np.ndarray:
+    """Flat grid point indices (k,) -> their poses (k, n_joints) degrees."""
+    grid_shape = tuple(c + 1 for c in setup.build.counts)
     gidx = np.unravel_index(point, grid_shape)
-    poses = np.stack([e[g] for e, g in zip(setup.edges_deg, gidx, strict=True)], axis=1)
-    return poses, around[point, slot].astype(np.int64)
+    return np.stack([e[g] for e, g in zip(setup.edges_deg, gidx, strict=True)], axis=1)
+
+
+@nb.njit(cache=True)
+def _corner_fields(cells, counts, fill):
+    """Per grid point (C order over counts + 1 points per joint) the distinct fields of
+    the cells (C order, field_of_cell) having it as a corner: their number (fill None),
+    or written ascending into fill[1][fill[0][p]:] (fill: (start, out))."""
+    n_joints = counts.shape[0]
+    shape = counts + 1
+    n_points = 1
+    for j in range(n_joints):
+        n_points *= shape[j]
+    n_around = 1 << n_joints
+    found = np.empty(n_around, dtype=np.int64)
+    per_point = np.zeros(n_points, dtype=np.int64)
+    g = np.zeros(n_joints, dtype=np.int64)
+    for p in range(n_points):
+        rest = p
+        for j in range(n_joints - 1, -1, -1):
+            g[j] = rest % shape[j]
+            rest //= shape[j]
+        k = 0
+        for o in range(n_around):
+            flat = 0
+            inside = True
+            for j in range(n_joints):
+                c = g[j] - ((o >> (n_joints - 1 - j)) & 1)
+                if c < 0 or c >= counts[j]:
+                    inside = False
+                    break
+                flat = flat * counts[j] + c
+            if not inside:
+                continue
+            f = cells[flat]
+            i = k  # insert f into found[:k], ascending, once
+            while i > 0 and found[i - 1] > f:
+                i -= 1
+            if i > 0 and found[i - 1] == f:
+                continue
+            for t in range(k, i, -1):
+                found[t] = found[t - 1]
+            found[i] = f
+            k += 1
+        per_point[p] = k
+        if fill is not None:
+            start, out = fill
+            for t in range(k):
+                out[start[p] + t] = found[t]
+    return per_point
 
 
 def falsify(setup: Setup, samples: int, rng: np.random.Generator, advance=None) -> FalsifyResult:
     rand = random_poses(setup, samples, rng)
-    kinds = {"random": (rand, setup.field_of_pose(rand)), "corners": corner_tests(setup)}
+    point, corner_field = corner_pairs(setup)
+    s = setup
+
+    def random_excess(a, b, f):
+        return pose_excess_at(s.chain, s.pieces, rand[a:b], s.beams, s.error_m, s.fields_m, f)
+
+    def corner_excess(a, b, f):
+        return grid_excess_m(
+            s.chain, s.pieces, s.edges_deg, point[a:b], s.beams, s.error_m, s.fields_m, f
+        )
+
+    kinds = {
+        "random": (lambda a, b: rand[a:b], s.field_of_pose(rand), random_excess),
+        "corners": (lambda a, b: grid_poses(s, point[a:b]), corner_field, corner_excess),
+    }
     tested, uncovered, worst, closest, cex = {}, {}, {}, {}, []
     fields: set[int] = set()
-    for kind, (poses, field) in kinds.items():
+    for kind, (poses_of, field, excess_of) in kinds.items():
         bad_total, top, near = 0, -np.inf, -np.inf
         found = []
-        for a in range(0, len(poses), BATCH):
-            p, f = poses[a : a + BATCH], field[a : a + BATCH]
-            excess, beam, over = pose_excess_m(
-                setup.segments_m(p),
-                setup.pieces.radius_m,
-                setup.beams,
-                setup.error_m,
-                setup.fields_m,
-                f,
-            )
+        for a in range(0, len(field), BATCH):
+            f = field[a : a + BATCH]
+            excess, beam, over = excess_of(a, a + BATCH, f)
             bad = (excess > EXCESS_EPS_M) | (over > 1e-9)
             if np.isfinite(excess).any():
                 near = max(near, float(excess[np.isfinite(excess)].max()))
@@ -100,6 +156,7 @@ def falsify(setup: Setup, samples: int, rng: np.random.Generator, advance=None) 
                 top = max(top, float(excess[bad].max()))
                 fields.update(int(x) for x in np.unique(f[bad]))
                 order = np.flatnonzero(bad)[np.argsort(-excess[bad])][:MAX_REPORTED]
+                p = poses_of(a, a + BATCH)
                 found += [
                     (
                         excess[k],
@@ -108,8 +165,8 @@ def falsify(setup: Setup, samples: int, rng: np.random.Generator, advance=None) 
                     for k in order
                 ]
             if advance:
-                advance(len(p))
-        tested[kind] = len(poses)
+                advance(len(f))
+        tested[kind] = len(field)
         uncovered[kind] = bad_total
         worst[kind] = round(1000.0 * top, 3) if bad_total and np.isfinite(top) else None
         closest[kind] = round(1000.0 * near, 3) if np.isfinite(near) else None

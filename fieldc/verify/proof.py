@@ -23,7 +23,7 @@ import numpy as np
 
 from fieldc.verify.arm import chord
 from fieldc.verify.enclose import Evaluator
-from fieldc.verify.exact import pose_excess_m
+from fieldc.verify.exact import pose_excess_at
 from fieldc.verify.setup import Setup
 
 MAX_DEPTH = 64  # halvings of one lookup cell
@@ -77,15 +77,14 @@ def prove(
     s = setup
     build = s.build
     refuted = set(refuted or ())
-    centres, halves, idx = grid_cells(s)
-    halves = halves + s.widen_deg  # the box each cell must cover; split as a whole
+    # each cell's box widened by max_speed * latency (Setup.cell_boxes): what it must
+    # cover, split as a whole
     field = build.field_of_cell.copy()
     cell_id = np.arange(len(field))
     if build.fallback is not None:
         fb = build.distances_mm[build.fallback]
         if not (fb[None, :] >= build.distances_mm).all():
             # the fallback field must cover the whole box on its own
-            centres, halves, idx = (np.vstack([x, x]) for x in (centres, halves, idx))
             field = np.concatenate([field, np.full(len(field), build.fallback)])
             cell_id = np.concatenate([cell_id, cell_id])
     n_fields = build.n_fields
@@ -98,15 +97,14 @@ def prove(
     counts = {"cex": 0, "undecided": 0, "sub": 0, "proved_sub": 0}
     ends_link = np.concatenate([s.pieces.link, s.pieces.link])
     try:
-        ok, slack = _top_level(ev, s, centres, halves, idx, field)
+        ok, slack = _top_level(ev, s, cell_id, field)
         if advance:
             advance(1.0)
         done = ok.all(axis=1)
         np.minimum.at(slack_min, field[done], slack[done].min(axis=1))
         sel = ~done
         queue = (
-            centres[sel],
-            halves[sel],
+            *s.cell_boxes(cell_id[sel]),
             field[sel],
             cell_id[sel],
             np.zeros(sel.sum(), int),
@@ -116,8 +114,8 @@ def prove(
         while len(queue[2]):
             c, h, f, cid, depth, lok, lsl = queue
             seg = s.segments_m(c)
-            excess, beam, over = pose_excess_m(
-                seg, s.pieces.radius_m, s.beams, s.error_m, s.fields_m, f
+            excess, beam, over = pose_excess_at(
+                s.chain, s.pieces, c, s.beams, s.error_m, s.fields_m, f
             )
             bad = (excess > EXCESS_EPS_M) | (over > 1e-9)
             for k in np.flatnonzero(bad):
@@ -185,9 +183,12 @@ def prove(
             sl2 = np.concatenate([lsl[sel], lsl[sel]])
             counts["sub"] += len(f2)
             # links before the split joint do not move differently: keep their verdicts
-            for jj in np.unique(j2):
-                rows2 = np.flatnonzero(j2 == jj)
-                o, sk = ev.run(c2[rows2], h2[rows2], f2[rows2], list(range(int(jj), n_joints)))
+            groups = [(int(jj), np.flatnonzero(j2 == jj)) for jj in np.unique(j2)]
+            jobs = [
+                ((c2[rows2], h2[rows2]), f2[rows2], list(range(jj, n_joints)))
+                for jj, rows2 in groups
+            ]
+            for (jj, rows2), (o, sk) in zip(groups, ev.run_many(jobs), strict=True):
                 ok2[rows2, jj:] = o[:, jj:]
                 sl2[rows2, jj:] = sk[:, jj:]
             fine = ok2.all(axis=1)
@@ -222,20 +223,30 @@ def prove(
     )
 
 
-def _top_level(ev: Evaluator, s: Setup, centres, halves, idx, field):
-    """Each link once per distinct (cells of joints 0..link, field)."""
+def _top_level(ev: Evaluator, s: Setup, cell_id: np.ndarray, field: np.ndarray):
+    """Each link once per distinct (cells of joints 0..link, field); all links' batches
+    at once. cell_id: (n,) flat lookup cells, field: (n,) -> ok, slack_m (n, n_joints)."""
     n = len(field)
     n_joints = s.chain.n_joints
+    n_keys = int(field.max()) + 1
     ok = np.ones((n, n_joints), dtype=bool)
     slack = np.full((n, n_joints), np.inf)
-    dims = tuple(int(idx[:, j].max()) + 1 for j in range(n_joints))
+    jobs, inverses = [], []
     for m in range(n_joints):
-        key = np.ravel_multi_index(tuple(idx[:, : m + 1].T), dims[: m + 1])
-        key = key * (int(field.max()) + 1) + field
+        stride = int(np.prod(s.build.counts[m + 1 :], dtype=np.int64))
+        key = (cell_id // stride) * n_keys + field  # (cells of joints 0..m, field)
+        if m == n_joints - 1 and bool(np.all(key[1:] > key[:-1])):
+            jobs.append((cell_id, field, [m]))  # every cell its own key, in order
+            inverses.append(None)
+            continue
         _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
-        o, sl = ev.run(centres[first], halves[first], field[first], [m])
-        ok[:, m] = o[inverse.ravel(), m]
-        slack[:, m] = sl[inverse.ravel(), m]
+        jobs.append((cell_id[first], field[first], [m]))
+        inverses.append(inverse.ravel())
+    for m, ((o, sl), inverse) in enumerate(zip(ev.run_many(jobs), inverses, strict=True)):
+        if inverse is None:
+            ok[:, m], slack[:, m] = o[:, m], sl[:, m]
+        else:
+            ok[:, m], slack[:, m] = o[inverse, m], sl[inverse, m]
     return ok, slack
 
 

@@ -49,6 +49,14 @@ class Setup:
         """Plane piece ends at poses angles_deg (n, n_joints): (n, S, 4) ax ay bx by."""
         return segments_m(self.chain, self.pieces, angles_deg)
 
+    def cell_boxes(self, cell: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Lookup cells (k,) flat C-order indices -> centres_deg, halves_deg (k, n_joints):
+        each cell's box widened by widen_deg (what it must cover; proof.grid_cells)."""
+        idx = np.unravel_index(np.asarray(cell, dtype=np.int64), self.build.counts)
+        lo = np.stack([e[i] for e, i in zip(self.edges_deg, idx, strict=True)], axis=1)
+        hi = np.stack([e[i + 1] for e, i in zip(self.edges_deg, idx, strict=True)], axis=1)
+        return 0.5 * (lo + hi), 0.5 * (hi - lo) + self.widen_deg
+
     def field_of_pose(self, angles_deg: np.ndarray) -> np.ndarray:
         """The lookup's field at poses inside the box: cell floor((a - min) / step) per
         joint, the last cell also taking a == max."""
