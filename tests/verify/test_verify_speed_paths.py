@@ -3,7 +3,10 @@ bit (the proof's counts and slacks must not move when only the speed changes).""
 
 from __future__ import annotations
 
+import textwrap
+
 import numpy as np
+import pytest
 import shapely
 
 from fieldc.verify.polygons import from_closed_rings, polygons
@@ -33,3 +36,104 @@ def test_ragged_polygons_are_shapelys_polygons():
     caps = tapered_capsules_m(a, ra, b, rb)
     assert (shapely.to_wkb(polygons(caps)) == shapely.to_wkb(shapely.polygons(caps))).all()
     assert len(polygons(np.empty((0, 5, 2)))) == 0
+
+
+def _synthetic_setup(name: str, seed: int, **replace):
+    """A Setup of a generated machine with random fields: some far too small, some beams
+    without a field, so the exact evaluator finds excesses, misses and fov overshoots."""
+    from verifyhelpers import GENERATED
+
+    from fieldc.machine import check_machine_text
+    from fieldc.outdir.agreement import grid_counts
+    from fieldc.verify.integrity import Build
+    from fieldc.verify.setup import make_setup
+
+    text = textwrap.dedent(GENERATED[name])
+    for a, b in replace.items():
+        text = text.replace(a, b)
+    m = check_machine_text(text, f"{name}.yaml")
+    rng = np.random.default_rng(seed)
+    counts = grid_counts(m)
+    n_fields = 4
+    dist = rng.integers(300, 6000, size=(n_fields, m.scanner.beams))
+    dist[rng.random(dist.shape) < 0.05] = 0
+    dist[0] = 15000  # one field covers every pose
+    build = Build(
+        machine=m,
+        distances_mm=dist.astype(np.int64),
+        counts=tuple(counts),
+        field_of_cell=rng.integers(0, n_fields, size=int(np.prod(counts))).astype(np.int64),
+        fallback=None,
+        widen_deg=np.zeros(len(counts)),
+        method="fieldc",
+        proved_claim=True,
+    )
+    return make_setup(build)
+
+
+def _reference_corner_tests(setup):
+    """The plain numpy route: every cell's fields around every grid point, sorted."""
+    import itertools
+
+    counts = setup.build.counts
+    grid_shape = tuple(c + 1 for c in counts)
+    padded = np.pad(setup.build.field_of_cell.reshape(counts), 1, constant_values=-1)
+    around = np.stack(
+        [
+            padded[
+                tuple(slice(1 - o, 1 - o + n) for o, n in zip(off, grid_shape, strict=True))
+            ].ravel()
+            for off in itertools.product((0, 1), repeat=len(counts))
+        ],
+        axis=1,
+    )
+    around.sort(axis=1)
+    fresh = np.ones(around.shape, dtype=bool)
+    fresh[:, 1:] = around[:, 1:] != around[:, :-1]
+    point, slot = np.nonzero(fresh & (around >= 0))
+    return point, around[point, slot]
+
+
+# the small arm with its scanner where the boom sweeps: inside the arm, or seeing it leave
+# the field of view
+SCANNER_IN_THE_WAY = {"position: [-0.6, 0.9]": "position: [0.9, 0.2]"}
+
+
+@pytest.mark.parametrize(
+    ("name", "replace"),
+    [
+        ("small", {}),
+        ("small", SCANNER_IN_THE_WAY),
+        ("outline_mirrored", {}),
+        ("ray", {}),
+        ("ray", SCANNER_IN_THE_WAY),
+    ],
+)
+def test_grid_corners_and_their_excess_match_the_plain_route(name, replace):
+    from fieldc.verify.exact import INSIDE, grid_excess_m, pose_excess_at, pose_excess_m
+    from fieldc.verify.falsify import corner_pairs, grid_poses
+
+    s = _synthetic_setup(name, 7, **replace)
+    point, field = corner_pairs(s)
+    want_point, want_field = _reference_corner_tests(s)
+    assert np.array_equal(point, want_point) and np.array_equal(field, want_field)
+    poses = grid_poses(s, point)
+    want = pose_excess_m(
+        s.segments_m(poses), s.pieces.radius_m, s.beams, s.error_m, s.fields_m, field
+    )
+    assert (want[0] > 1e-9).any() and (want[0] < 0).any()  # the test sees failures too
+    if replace:  # the scanner inside the arm at some poses, the arm out of view at others
+        assert (want[2] >= INSIDE).any() and ((want[2] > 0) & (want[2] < INSIDE)).any()
+    for got in (
+        grid_excess_m(s.chain, s.pieces, s.edges_deg, point, s.beams, s.error_m, s.fields_m, field),
+        pose_excess_at(s.chain, s.pieces, poses, s.beams, s.error_m, s.fields_m, field),
+    ):
+        for g, w in zip(got, want, strict=True):
+            assert np.array_equal(g, w)
+    # any stretch of grid points (a batch), not only all of them from the first
+    a, b = len(point) // 3, len(point) // 3 + 101
+    part = grid_excess_m(
+        s.chain, s.pieces, s.edges_deg, point[a:b], s.beams, s.error_m, s.fields_m, field[a:b]
+    )
+    for g, w in zip(part, want, strict=True):
+        assert np.array_equal(g, w[a:b])
