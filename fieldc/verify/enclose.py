@@ -37,9 +37,9 @@ from fieldc.verify.swept import (
     tapered_capsules_m,
 )
 from fieldc.verify.zonotope import (
-    first_order_hulls,
+    first_order_hulls_into,
     remainder_m,
-    rounded_rings,
+    rounded_rings_into,
     rounded_slack_m,
 )
 
@@ -120,14 +120,32 @@ class Evaluator:
         regions = getattr(self._local, "regions", None)
         if regions is None:
             regions = self._local.regions = s.regions.copy()
+            self._local.scratch = Scratch()
         joints, phi = s.chain.frames(centres_deg)
         cx = Context(s, regions, self.geo, self.pos, joints, phi, np.radians(halves_deg), field)
+        cx.scratch = self._local.scratch
         ok = np.ones((n, self.links), dtype=bool)
         slack = np.full((n, self.links), np.inf)
         all_rows = np.arange(n)
         for m in links:
             ok[:, m], slack[:, m] = cx.link(m, all_rows)
         return ok, slack, cx.counts
+
+
+class Scratch:
+    """One worker's reused buffers (fresh memory is slow to touch on some machines): a
+    view of the wanted shape into a flat buffer per name, grown when too small. A view
+    is valid until the same name is asked for again."""
+
+    def __init__(self):
+        self._flat: dict[str, np.ndarray] = {}
+
+    def take(self, name: str, shape: tuple[int, ...], dtype=np.float64) -> np.ndarray:
+        size = int(np.prod(shape))
+        flat = self._flat.get(name)
+        if flat is None or flat.size < size or flat.dtype != dtype:
+            flat = self._flat[name] = np.empty(max(size, 1), dtype=dtype)
+        return flat[:size].reshape(shape)
 
 
 class Context:
@@ -138,6 +156,21 @@ class Context:
         self.px, self.py = pos
         self.joints, self.phi, self.h, self.field = joints, phi, h_rad, field
         self.counts = {"shapes": 0, "placed": 0, "shapely": 0, "exact_only": 0, "disputed": 0}
+        self.scratch = Scratch()
+
+    def hulls(self, points, joints, ng, h):
+        """first_order_hulls into this worker's buffers (valid until the next call)."""
+        n, k = points.shape[0], points.shape[1]
+        hull = self.scratch.take("hull", (n, 2 * ng * k + 1, 2))
+        count = self.scratch.take("count", (n,), np.int64)
+        first_order_hulls_into(points, joints, ng, h, hull, count)
+        return hull, count
+
+    def rounded(self, hull, count, rho, rows) -> np.ndarray:
+        """Shapely polygons of the hulls rows dilated by rho (zonotope.rounded_polygons)."""
+        rings = self.scratch.take("rings", (len(rows), SEGMENTS + hull.shape[1] + 1, 2))
+        rounded_rings_into(hull, count, rho, np.asarray(rows, dtype=np.int64), SEGMENTS, rings)
+        return from_closed_rings(rings)
 
     def slack_args(self, rows):
         return (
@@ -212,14 +245,12 @@ class Context:
         rho_z = np.maximum(
             float(s.fields_margin_m) + remainder_m(s.chain.lengths_m, m, far, h), MIN_RADIUS_M
         )
-        hull, count = first_order_hulls(pts, self.joints[rows], m + 1, h)
+        hull, count = self.hulls(pts, self.joints[rows], m + 1, h)
         exact = rounded_slack_m(hull, count, rho_z, *self.slack_args(rows))
         return self.judge(
             rows,
             exact,
-            lambda sub: from_closed_rings(
-                rounded_rings(hull[sub], count[sub], rho_z[sub], SEGMENTS)
-            ),
+            lambda sub: self.rounded(hull, count, rho_z, sub),
         )
 
     def pieces(self, m: int, rows):
@@ -241,7 +272,7 @@ class Context:
                 remainder_m(s.chain.lengths_m, m, float(np.hypot(*pc.vb_m[p])), h),
             )
             rho_z = np.maximum(pc.radius_m[p] + e, MIN_RADIUS_M)
-            hull, count = first_order_hulls(np.stack([at, bt], axis=1), joints, m + 1, h)
+            hull, count = self.hulls(np.stack([at, bt], axis=1), joints, m + 1, h)
             exact = rounded_slack_m(hull, count, rho_z, *self.slack_args(rows))
             use_caps = np.zeros(len(rows), dtype=bool)
             ra = rb = None
@@ -274,7 +305,7 @@ class Context:
                 z = ~use_caps[sub]
                 if z.any():
                     r = sub[z]
-                    out[z] = from_closed_rings(rounded_rings(hull[r], count[r], rho_z[r], SEGMENTS))
+                    out[z] = self.rounded(hull, count, rho_z, r)
                 if (~z).any():
                     r = sub[~z]
                     out[~z] = polygons(tapered_capsules_m(at[r], ra[r], bt[r], rb[r]))

@@ -123,16 +123,23 @@ def _cross(out, k, x, y) -> float:
     return (ax - ox) * (y - oy) - (ay - oy) * (x - ox)
 
 
-@nb.njit(cache=True, nogil=True)
 def first_order_hulls(points, joints, ng, h):
     """conv(Z(p_0) u ... u Z(p_{K-1})) per cell: points (n, K, 2) body points at the
     centre (a piece's two ends, or an outline's corners); joints (n, n_joints + 1, 2);
     ng = link + 1 generators; h (n, n_joints) radians. Returns corners
     (n, 2 ng K + 1, 2) counter-clockwise (padded by repeating the last) and counts (n,)."""
     n, n_pts = points.shape[0], points.shape[1]
-    cap = 2 * ng * n_pts + 1
-    hull = np.empty((n, cap, 2))
+    hull = np.empty((n, 2 * ng * n_pts + 1, 2))
     count = np.empty(n, dtype=np.int64)
+    first_order_hulls_into(points, joints, ng, h, hull, count)
+    return hull, count
+
+
+@nb.njit(cache=True, nogil=True)
+def first_order_hulls_into(points, joints, ng, h, hull, count) -> None:
+    """first_order_hulls into hull (n, 2 ng K + 1, 2) and count (n,) (reused buffers)."""
+    n, n_pts = points.shape[0], points.shape[1]
+    cap = 2 * ng * n_pts + 1
     pts = np.empty((cap, 2))
     xs, ys = np.empty(cap), np.empty(cap)
     gx, gy, ga = np.empty(ng), np.empty(ng), np.empty(ng)
@@ -147,7 +154,6 @@ def first_order_hulls(points, joints, ng, h):
         for t in range(c, cap):
             hull[q, t, 0], hull[q, t, 1] = hull[q, c - 1, 0], hull[q, c - 1, 1]
         count[q] = c
-    return hull, count
 
 
 def rounded_polygons(hull, count, rho, segments):
@@ -157,44 +163,53 @@ def rounded_polygons(hull, count, rho, segments):
     return rounded_rings(hull, count, rho, segments)[:, :-1]
 
 
-@nb.njit(cache=True, nogil=True)
 def rounded_rings(hull, count, rho, segments):
     """rounded_polygons' corners as closed rings: (n, segments + cap + 1, 2), the last
     corner repeating the first (fieldc.verify.polygons.from_closed_rings)."""
     n, cap = hull.shape[0], hull.shape[1]
+    out = np.empty((n, segments + cap + 1, 2))
+    rounded_rings_into(hull, count, rho, np.arange(n), segments, out)
+    return out
+
+
+@nb.njit(cache=True, nogil=True)
+def rounded_rings_into(hull, count, rho, rows, segments, out) -> None:
+    """rounded_rings of the hulls rows (k,) into out[:k] ((>= k, segments + cap + 1, 2),
+    a reused buffer): out[i] is hull rows[i] dilated by rho[rows[i]]."""
+    cap = hull.shape[1]
     slots = segments + cap
-    out = np.empty((n, slots + 1, 2))
     two_pi = 2.0 * math.pi
-    for q in range(n):
+    for i in range(rows.shape[0]):
+        q = rows[i]
         k = count[q]
         w = 0
         if k == 1:
             r = rho[q] / math.cos(math.pi / slots) * (1.0 + FLOAT_GUARD) + FLOAT_GUARD
             for t in range(slots):
                 a = two_pi * (t + 0.5) / slots
-                out[q, t, 0] = hull[q, 0, 0] + r * math.cos(a)
-                out[q, t, 1] = hull[q, 0, 1] + r * math.sin(a)
-            continue
-        for v in range(k):
-            prev = (v - 1 + k) % k
-            nxt = (v + 1) % k
-            # outward normals of the edges into and out of corner v (counter-clockwise)
-            a0 = math.atan2(-(hull[q, v, 0] - hull[q, prev, 0]), hull[q, v, 1] - hull[q, prev, 1])
-            a1 = math.atan2(-(hull[q, nxt, 0] - hull[q, v, 0]), hull[q, nxt, 1] - hull[q, v, 1])
-            theta = (a1 - a0) % two_pi
-            m = max(1, math.ceil(segments * theta / two_pi))
-            step = theta / m
-            r = rho[q] / math.cos(0.5 * step) * (1.0 + FLOAT_GUARD) + FLOAT_GUARD
-            for t in range(m):
-                a = a0 + (t + 0.5) * step
-                out[q, w, 0] = hull[q, v, 0] + r * math.cos(a)
-                out[q, w, 1] = hull[q, v, 1] + r * math.sin(a)
-                w += 1
-        for t in range(w, slots):
-            out[q, t, 0], out[q, t, 1] = out[q, w - 1, 0], out[q, w - 1, 1]
-    for q in range(n):
-        out[q, slots, 0], out[q, slots, 1] = out[q, 0, 0], out[q, 0, 1]
-    return out
+                out[i, t, 0] = hull[q, 0, 0] + r * math.cos(a)
+                out[i, t, 1] = hull[q, 0, 1] + r * math.sin(a)
+        else:
+            for v in range(k):
+                prev = (v - 1 + k) % k
+                nxt = (v + 1) % k
+                # outward normals of the edges into and out of corner v (counter-clockwise)
+                a0 = math.atan2(
+                    -(hull[q, v, 0] - hull[q, prev, 0]), hull[q, v, 1] - hull[q, prev, 1]
+                )
+                a1 = math.atan2(-(hull[q, nxt, 0] - hull[q, v, 0]), hull[q, nxt, 1] - hull[q, v, 1])
+                theta = (a1 - a0) % two_pi
+                m = max(1, math.ceil(segments * theta / two_pi))
+                step = theta / m
+                r = rho[q] / math.cos(0.5 * step) * (1.0 + FLOAT_GUARD) + FLOAT_GUARD
+                for t in range(m):
+                    a = a0 + (t + 0.5) * step
+                    out[i, w, 0] = hull[q, v, 0] + r * math.cos(a)
+                    out[i, w, 1] = hull[q, v, 1] + r * math.sin(a)
+                    w += 1
+            for t in range(w, slots):
+                out[i, t, 0], out[i, t, 1] = out[i, w - 1, 0], out[i, w - 1, 1]
+        out[i, slots, 0], out[i, slots, 1] = out[i, 0, 0], out[i, 0, 1]
 
 
 @nb.njit(cache=True, nogil=True)
