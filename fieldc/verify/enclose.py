@@ -26,7 +26,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 
 from fieldc.verify.arm import beam_geometry, motion_bound_m, to_plane
-from fieldc.verify.polygons import from_closed_rings, polygons
+from fieldc.verify.polygons import from_flat_rings, polygons
 from fieldc.verify.region import RESOLUTION_M
 from fieldc.verify.setup import Setup
 from fieldc.verify.swept import (
@@ -39,7 +39,7 @@ from fieldc.verify.swept import (
 from fieldc.verify.zonotope import (
     first_order_hulls_into,
     remainder_m,
-    rounded_rings_into,
+    rounded_rings_flat,
     rounded_slack_m,
 )
 
@@ -167,10 +167,15 @@ class Context:
         return hull, count
 
     def rounded(self, hull, count, rho, rows) -> np.ndarray:
-        """Shapely polygons of the hulls rows dilated by rho (zonotope.rounded_polygons)."""
-        rings = self.scratch.take("rings", (len(rows), SEGMENTS + hull.shape[1] + 1, 2))
-        rounded_rings_into(hull, count, rho, np.asarray(rows, dtype=np.int64), SEGMENTS, rings)
-        return from_closed_rings(rings)
+        """Shapely polygons of the hulls rows dilated by rho: zonotope.rounded_polygons
+        without the padding (repeats of the last corner: the same point set, fewer
+        corners for shapely to test)."""
+        flat = self.scratch.take("rings", (len(rows) * (SEGMENTS + hull.shape[1] + 1), 2))
+        offsets = self.scratch.take("offsets", (len(rows) + 1,), np.int64)
+        rounded_rings_flat(
+            hull, count, rho, np.asarray(rows, dtype=np.int64), SEGMENTS, flat, offsets
+        )
+        return from_flat_rings(flat, offsets)
 
     def slack_args(self, rows):
         return (

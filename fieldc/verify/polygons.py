@@ -35,6 +35,18 @@ def from_closed_rings(rings: np.ndarray) -> np.ndarray:
     return shapely.from_ragged_array(GeometryType.POLYGON, flat, (ring_offsets, polygon_offsets))
 
 
+def from_flat_rings(flat: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+    """Closed rings ring i = flat[offsets[i]:offsets[i + 1]] -> (len(offsets) - 1,)
+    polygons without holes."""
+    n = len(offsets) - 1
+    if n == 0:
+        return np.empty(0, dtype=object)
+    coords = np.ascontiguousarray(flat[: int(offsets[-1])], dtype=np.float64)
+    return shapely.from_ragged_array(
+        GeometryType.POLYGON, coords, (offsets, np.arange(n + 1, dtype=np.int64))
+    )
+
+
 def polygons(corners: np.ndarray) -> np.ndarray:
     """(n, V, 2) corners (not closed; trailing repeats allowed) -> (n,) polygons, the
     same as shapely.polygons(corners)."""

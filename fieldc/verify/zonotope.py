@@ -176,40 +176,58 @@ def rounded_rings(hull, count, rho, segments):
 def rounded_rings_into(hull, count, rho, rows, segments, out) -> None:
     """rounded_rings of the hulls rows (k,) into out[:k] ((>= k, segments + cap + 1, 2),
     a reused buffer): out[i] is hull rows[i] dilated by rho[rows[i]]."""
-    cap = hull.shape[1]
-    slots = segments + cap
-    two_pi = 2.0 * math.pi
+    slots = segments + hull.shape[1]
     for i in range(rows.shape[0]):
-        q = rows[i]
-        k = count[q]
-        w = 0
-        if k == 1:
-            r = rho[q] / math.cos(math.pi / slots) * (1.0 + FLOAT_GUARD) + FLOAT_GUARD
-            for t in range(slots):
-                a = two_pi * (t + 0.5) / slots
-                out[i, t, 0] = hull[q, 0, 0] + r * math.cos(a)
-                out[i, t, 1] = hull[q, 0, 1] + r * math.sin(a)
-        else:
-            for v in range(k):
-                prev = (v - 1 + k) % k
-                nxt = (v + 1) % k
-                # outward normals of the edges into and out of corner v (counter-clockwise)
-                a0 = math.atan2(
-                    -(hull[q, v, 0] - hull[q, prev, 0]), hull[q, v, 1] - hull[q, prev, 1]
-                )
-                a1 = math.atan2(-(hull[q, nxt, 0] - hull[q, v, 0]), hull[q, nxt, 1] - hull[q, v, 1])
-                theta = (a1 - a0) % two_pi
-                m = max(1, math.ceil(segments * theta / two_pi))
-                step = theta / m
-                r = rho[q] / math.cos(0.5 * step) * (1.0 + FLOAT_GUARD) + FLOAT_GUARD
-                for t in range(m):
-                    a = a0 + (t + 0.5) * step
-                    out[i, w, 0] = hull[q, v, 0] + r * math.cos(a)
-                    out[i, w, 1] = hull[q, v, 1] + r * math.sin(a)
-                    w += 1
-            for t in range(w, slots):
-                out[i, t, 0], out[i, t, 1] = out[i, w - 1, 0], out[i, w - 1, 1]
+        w = _rounded_ring(hull, count, rho, rows[i], segments, slots, out[i], 0)
+        for t in range(w, slots):
+            out[i, t, 0], out[i, t, 1] = out[i, w - 1, 0], out[i, w - 1, 1]
         out[i, slots, 0], out[i, slots, 1] = out[i, 0, 0], out[i, 0, 1]
+
+
+@nb.njit(cache=True, nogil=True)
+def rounded_rings_flat(hull, count, rho, rows, segments, flat, offsets) -> None:
+    """The same rings without the padding: ring i (hull rows[i]) is
+    flat[offsets[i]:offsets[i + 1]], its corners and the first again; flat: a buffer of
+    (>= k (segments + cap + 1), 2), offsets (k + 1,) out (shapely's ragged layout)."""
+    slots = segments + hull.shape[1]
+    at = 0
+    for i in range(rows.shape[0]):
+        offsets[i] = at
+        w = _rounded_ring(hull, count, rho, rows[i], segments, slots, flat, at)
+        flat[at + w, 0], flat[at + w, 1] = flat[at, 0], flat[at, 1]
+        at += w + 1
+    offsets[rows.shape[0]] = at
+
+
+@nb.njit(cache=True, inline="always")
+def _rounded_ring(hull, count, rho, q, segments, slots, out, start) -> int:
+    """The corners of hull q dilated by rho[q] into out[start:]; returns how many."""
+    two_pi = 2.0 * math.pi
+    k = count[q]
+    if k == 1:
+        r = rho[q] / math.cos(math.pi / slots) * (1.0 + FLOAT_GUARD) + FLOAT_GUARD
+        for t in range(slots):
+            a = two_pi * (t + 0.5) / slots
+            out[start + t, 0] = hull[q, 0, 0] + r * math.cos(a)
+            out[start + t, 1] = hull[q, 0, 1] + r * math.sin(a)
+        return slots
+    w = start
+    for v in range(k):
+        prev = (v - 1 + k) % k
+        nxt = (v + 1) % k
+        # outward normals of the edges into and out of corner v (counter-clockwise)
+        a0 = math.atan2(-(hull[q, v, 0] - hull[q, prev, 0]), hull[q, v, 1] - hull[q, prev, 1])
+        a1 = math.atan2(-(hull[q, nxt, 0] - hull[q, v, 0]), hull[q, nxt, 1] - hull[q, v, 1])
+        theta = (a1 - a0) % two_pi
+        m = max(1, math.ceil(segments * theta / two_pi))
+        step = theta / m
+        r = rho[q] / math.cos(0.5 * step) * (1.0 + FLOAT_GUARD) + FLOAT_GUARD
+        for t in range(m):
+            a = a0 + (t + 0.5) * step
+            out[w, 0] = hull[q, v, 0] + r * math.cos(a)
+            out[w, 1] = hull[q, v, 1] + r * math.sin(a)
+            w += 1
+    return w - start
 
 
 @nb.njit(cache=True, nogil=True)

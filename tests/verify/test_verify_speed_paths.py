@@ -9,9 +9,14 @@ import numpy as np
 import pytest
 import shapely
 
-from fieldc.verify.polygons import from_closed_rings, polygons
+from fieldc.verify.polygons import from_closed_rings, from_flat_rings, polygons
 from fieldc.verify.swept import tapered_capsules_m
-from fieldc.verify.zonotope import first_order_hulls, rounded_polygons, rounded_rings
+from fieldc.verify.zonotope import (
+    first_order_hulls,
+    rounded_polygons,
+    rounded_rings,
+    rounded_rings_flat,
+)
 
 
 def _hulls(rng, n: int, n_pts: int, ng: int):
@@ -36,6 +41,25 @@ def test_ragged_polygons_are_shapelys_polygons():
     caps = tapered_capsules_m(a, ra, b, rb)
     assert (shapely.to_wkb(polygons(caps)) == shapely.to_wkb(shapely.polygons(caps))).all()
     assert len(polygons(np.empty((0, 5, 2)))) == 0
+
+
+def test_flat_rings_are_the_padded_rings_without_their_padding():
+    rng = np.random.default_rng(4)
+    hull, count = _hulls(rng, 300, 4, 4)
+    rho = rng.uniform(1e-6, 0.3, size=len(count))
+    padded = rounded_rings(hull, count, rho, 64)
+    rows = np.flatnonzero(rng.random(len(count)) < 0.7)
+    flat = np.empty((len(rows) * padded.shape[1], 2))
+    offsets = np.empty(len(rows) + 1, dtype=np.int64)
+    rounded_rings_flat(hull, count, rho, rows, 64, flat, offsets)
+    for i, q in enumerate(rows):
+        ring = flat[offsets[i] : offsets[i + 1]]
+        w = len(ring) - 1
+        assert np.array_equal(ring[:w], padded[q, :w]) and np.array_equal(ring[w], padded[q, 0])
+        assert (padded[q, w:-1] == padded[q, w - 1]).all()  # what was left out: repeats
+    got = from_flat_rings(flat, offsets)
+    want = shapely.polygons(np.stack([padded[q] for q in rows]))
+    assert shapely.equals(got, want).all()
 
 
 def _synthetic_setup(name: str, seed: int, **replace):
