@@ -213,7 +213,8 @@ def _lookup(
         n = len(cells) if isinstance(cells, list) else "no"
         problems.append(f"{where}: field_of_cell has {n} entries, the grid has {total} cells")
         return None
-    if not all(isinstance(x, int) and not isinstance(x, bool) for x in cells):
+    kinds = set(map(type, cells))  # the same test as per value, once per type: 770k values
+    if not all(issubclass(t, int) and not issubclass(t, bool) for t in kinds):
         problems.append(f"{where}: field_of_cell holds values that are not field indices")
         return None
     field_of_cell = np.array(cells, dtype=np.int64)

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba as nb
 import numpy as np
 
 from fieldc.verify.arm import chord
@@ -239,15 +240,49 @@ def _top_level(ev: Evaluator, s: Setup, cell_id: np.ndarray, field: np.ndarray):
             jobs.append((cell_id, field, [m]))  # every cell its own key, in order
             inverses.append(None)
             continue
-        _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
+        first, inverse = distinct(key)
         jobs.append((cell_id[first], field[first], [m]))
-        inverses.append(inverse.ravel())
+        inverses.append(inverse)
     for m, ((o, sl), inverse) in enumerate(zip(ev.run_many(jobs), inverses, strict=True)):
         if inverse is None:
             ok[:, m], slack[:, m] = o[:, m], sl[:, m]
         else:
             ok[:, m], slack[:, m] = o[inverse, m], sl[inverse, m]
     return ok, slack
+
+
+def distinct(key: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """np.unique(key, return_index=True, return_inverse=True) without the sort where the
+    keys are few: (first (u,) index of each distinct key's first row, keys ascending;
+    inverse (n,) each row's rank). key: (n,) int64 >= 0."""
+    key = np.ascontiguousarray(key, dtype=np.int64)
+    space = int(key.max()) + 1 if len(key) else 0
+    if space > 4 * len(key) + 1024:
+        _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
+        return first, inverse.ravel()
+    return _distinct(key, space)
+
+
+@nb.njit(cache=True)
+def _distinct(key, space):
+    first_at = np.full(space, -1, dtype=np.int64)
+    for i in range(key.shape[0]):
+        if first_at[key[i]] < 0:
+            first_at[key[i]] = i
+    rank = np.empty(space, dtype=np.int64)
+    u = 0
+    for k in range(space):
+        if first_at[k] >= 0:
+            rank[k] = u
+            u += 1
+    first = np.empty(u, dtype=np.int64)
+    for k in range(space):
+        if first_at[k] >= 0:
+            first[rank[k]] = first_at[k]
+    inverse = np.empty(key.shape[0], dtype=np.int64)
+    for i in range(key.shape[0]):
+        inverse[i] = rank[key[i]]
+    return first, inverse
 
 
 def _pose_report(s: Setup, check: str, angles, field: int, excess, beam, over) -> dict:

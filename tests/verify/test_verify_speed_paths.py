@@ -161,3 +161,32 @@ def test_grid_corners_and_their_excess_match_the_plain_route(name, replace):
     )
     for g, w in zip(part, want, strict=True):
         assert np.array_equal(g, w[a:b])
+
+
+@pytest.mark.parametrize("value", [True, 1.0, "1", None])
+def test_lookup_value_that_is_no_field_index(small, value):
+    """The lookup's values are checked by type once per type, not once per value: a
+    single odd value among the integers still fails integrity."""
+    from verifyhelpers import load, rewrite, run_verify
+
+    lookup = load(small, "lookup.json")
+    lookup["field_of_cell"][5] = value
+    rewrite(small, "lookup.json", lookup, rehash=True)
+    code, _, err = run_verify(small)
+    assert code == 3
+    assert "integrity: lookup.json: field_of_cell holds values that are not field indices" in err
+
+
+def test_distinct_is_numpy_unique():
+    from fieldc.verify.proof import distinct
+
+    rng = np.random.default_rng(2)
+    for key in (
+        rng.integers(0, 50, 1000),
+        rng.integers(0, 10**9, 1000),  # sparse: numpy's route
+        np.sort(rng.integers(0, 5000, 3000)),
+        np.array([7]),
+    ):
+        _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
+        got_first, got_inverse = distinct(key)
+        assert np.array_equal(got_first, first) and np.array_equal(got_inverse, inverse.ravel())
