@@ -74,7 +74,7 @@ def grid_poses(setup: Setup, point: np.ndarray) -> np.ndarray:
     return np.stack([e[g] for e, g in zip(setup.edges_deg, gidx, strict=True)], axis=1)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, parallel=True)
 def _corner_fields(cells, counts, fill):
     """Per grid point (C order over counts + 1 points per joint) the distinct fields of
     the cells (C order, field_of_cell) having it as a corner: their number (fill None),
@@ -85,41 +85,44 @@ def _corner_fields(cells, counts, fill):
     for j in range(n_joints):
         n_points *= shape[j]
     n_around = 1 << n_joints
-    found = np.empty(n_around, dtype=np.int64)
     per_point = np.zeros(n_points, dtype=np.int64)
-    g = np.zeros(n_joints, dtype=np.int64)
-    for p in range(n_points):
-        rest = p
-        for j in range(n_joints - 1, -1, -1):
-            g[j] = rest % shape[j]
-            rest //= shape[j]
-        k = 0
-        for o in range(n_around):
-            flat = 0
-            inside = True
-            for j in range(n_joints):
-                c = g[j] - ((o >> (n_joints - 1 - j)) & 1)
-                if c < 0 or c >= counts[j]:
-                    inside = False
-                    break
-                flat = flat * counts[j] + c
-            if not inside:
-                continue
-            f = cells[flat]
-            i = k  # insert f into found[:k], ascending, once
-            while i > 0 and found[i - 1] > f:
-                i -= 1
-            if i > 0 and found[i - 1] == f:
-                continue
-            for t in range(k, i, -1):
-                found[t] = found[t - 1]
-            found[i] = f
-            k += 1
-        per_point[p] = k
-        if fill is not None:
-            start, out = fill
-            for t in range(k):
-                out[start[p] + t] = found[t]
+    n_chunks = 64
+    per = (n_points + n_chunks - 1) // n_chunks
+    for chunk in nb.prange(n_chunks):
+        found = np.empty(n_around, dtype=np.int64)
+        g = np.zeros(n_joints, dtype=np.int64)
+        for p in range(chunk * per, min(n_points, (chunk + 1) * per)):
+            rest = p
+            for j in range(n_joints - 1, -1, -1):
+                g[j] = rest % shape[j]
+                rest //= shape[j]
+            k = 0
+            for o in range(n_around):
+                flat = 0
+                inside = True
+                for j in range(n_joints):
+                    c = g[j] - ((o >> (n_joints - 1 - j)) & 1)
+                    if c < 0 or c >= counts[j]:
+                        inside = False
+                        break
+                    flat = flat * counts[j] + c
+                if not inside:
+                    continue
+                f = cells[flat]
+                i = k  # insert f into found[:k], ascending, once
+                while i > 0 and found[i - 1] > f:
+                    i -= 1
+                if i > 0 and found[i - 1] == f:
+                    continue
+                for t in range(k, i, -1):
+                    found[t] = found[t - 1]
+                found[i] = f
+                k += 1
+            per_point[p] = k
+            if fill is not None:
+                start, out = fill
+                for t in range(k):
+                    out[start[p] + t] = found[t]
     return per_point
 
 

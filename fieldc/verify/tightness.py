@@ -27,8 +27,13 @@ def tightness(setup: Setup, poses_deg: np.ndarray) -> float:
         req, _ = pose_requirements_m(
             setup.segments_m(poses_deg[a : a + BATCH]), setup.pieces.radius_m, setup.beams
         )
-        hull = np.where(req >= 0.0, req + setup.error_m, 0.0)
-        hull_sum += float(half_res * np.sum(hull * hull))
+        # in place (req is 40 MB at 10k poses): the values of
+        # np.where(req >= 0, req + error, 0) ** 2, summed in the same order
+        seen = req >= 0.0
+        np.add(req, setup.error_m, out=req)
+        req[~seen] = 0.0
+        np.multiply(req, req, out=req)
+        hull_sum += float(half_res * np.sum(req))
     if hull_sum <= 0.0:
         return math.nan
     return float(areas[field].sum() / hull_sum)
