@@ -232,7 +232,8 @@ def _top_level(ev: Evaluator, s: Setup, cell_id: np.ndarray, field: np.ndarray):
     n_keys = int(field.max()) + 1
     ok = np.ones((n, n_joints), dtype=bool)
     slack = np.full((n, n_joints), np.inf)
-    jobs, inverses = [], []
+    jobs: list = []
+    inverses: list[np.ndarray | None] = []
     for m in range(n_joints):
         stride = int(np.prod(s.build.counts[m + 1 :], dtype=np.int64))
         key = (cell_id // stride) * n_keys + field  # (cells of joints 0..m, field)
@@ -240,14 +241,14 @@ def _top_level(ev: Evaluator, s: Setup, cell_id: np.ndarray, field: np.ndarray):
             jobs.append((cell_id, field, [m]))  # every cell its own key, in order
             inverses.append(None)
             continue
-        first, inverse = distinct(key)
+        first, rank = distinct(key)
         jobs.append((cell_id[first], field[first], [m]))
-        inverses.append(inverse)
-    for m, ((o, sl), inverse) in enumerate(zip(ev.run_many(jobs), inverses, strict=True)):
-        if inverse is None:
+        inverses.append(rank)
+    for m, ((o, sl), inv) in enumerate(zip(ev.run_many(jobs), inverses, strict=True)):
+        if inv is None:
             ok[:, m], slack[:, m] = o[:, m], sl[:, m]
         else:
-            ok[:, m], slack[:, m] = o[inverse, m], sl[inverse, m]
+            ok[:, m], slack[:, m] = o[inv, m], sl[inv, m]
     return ok, slack
 
 
