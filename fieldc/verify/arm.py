@@ -257,10 +257,26 @@ def _segments(angles_deg, base, lengths, link, va, vb):
     return out
 
 
+@nb.njit(cache=True)
+def _segments_serial(angles_deg, base, lengths, link, va, vb):
+    """_segments on this thread alone (a parallel launch costs milliseconds)."""
+    n, n_joints = angles_deg.shape
+    out = np.empty((n, link.shape[0], 4))
+    jx, jy = np.empty(n_joints + 1), np.empty(n_joints + 1)
+    cs, sn = np.empty(n_joints), np.empty(n_joints)
+    for q in range(n):
+        segments_into(angles_deg, q, base, lengths, link, va, vb, jx, jy, cs, sn, out[q])
+    return out
+
+
+SERIAL_BELOW = 4096  # poses: fewer are placed on one thread
+
+
 def segments_m(chain: Chain, pieces: Pieces, angles_deg: np.ndarray) -> np.ndarray:
     """Plane piece ends at poses angles_deg (n, n_joints): (n, S, 4) ax ay bx by, metres
     (eq. 1, as Chain.frames and to_plane, in one pass)."""
-    return _segments(
+    kernel = _segments if len(angles_deg) >= SERIAL_BELOW else _segments_serial
+    return kernel(
         np.ascontiguousarray(angles_deg, dtype=np.float64),
         chain.base_m,
         chain.lengths_m,

@@ -27,6 +27,7 @@ from fieldc.verify.arm import Beams, Chain, Pieces, beam_geometry, device_units,
 
 NOTHING = -1.0  # requirement of a beam that sees no part of the arm
 INSIDE = 1.0e9  # fov overshoot (beam units) when the scanner lies inside a piece
+PARALLEL_MIN = 4096  # poses: fewer are evaluated on one thread (a launch costs ms)
 
 
 @nb.njit(cache=True, inline="always")
@@ -176,31 +177,130 @@ def _excess_at(
 ):
     """_excess of the poses angles (n, n_joints) degrees, each pose's pieces placed on
     the fly (fieldc.verify.arm.segments_into) instead of read from an (n, S, 4) array."""
-    n_poses, n_joints = angles.shape
-    n = fields_m.shape[1]
+    n_poses = angles.shape[0]
     excess = np.full(n_poses, -np.inf)
     beam = np.full(n_poses, -1, dtype=np.int64)
     over = np.zeros(n_poses)
     per = (n_poses + n_chunks - 1) // n_chunks
     caps = fields_m - error_m
     for c in nb.prange(n_chunks):
-        req = np.full(n, NOTHING)
-        seg = np.empty((link.shape[0], 4))
-        jx, jy = np.empty(n_joints + 1), np.empty(n_joints + 1)
-        cs, sn = np.empty(n_joints), np.empty(n_joints)
-        for q in range(c * per, min(n_poses, (c + 1) * per)):
-            segments_into(angles, q, base, lengths, link, va, vb, jx, jy, cs, sn, seg)
-            f = field_of_pose[q]
-            o, lo, hi = _pose_into(req, seg, radius, px, py, geo, wedge, caps[f])
-            over[q] = o
-            for i in range(lo, hi + 1):
-                if req[i] >= 0.0:
-                    e = req[i] + error_m - fields_m[f, i]
-                    if e > excess[q]:
-                        excess[q] = e
-                        beam[q] = i
-                req[i] = NOTHING
+        _excess_at_rows(
+            angles,
+            base,
+            lengths,
+            link,
+            va,
+            vb,
+            radius,
+            px,
+            py,
+            geo,
+            wedge,
+            error_m,
+            fields_m,
+            caps,
+            field_of_pose,
+            excess,
+            beam,
+            over,
+            c * per,
+            min(n_poses, (c + 1) * per),
+        )
     return excess, beam, over
+
+
+@nb.njit(cache=True)
+def _excess_at_serial(
+    angles,
+    base,
+    lengths,
+    link,
+    va,
+    vb,
+    radius,
+    px,
+    py,
+    geo,
+    wedge,
+    error_m,
+    fields_m,
+    field_of_pose,
+    n_chunks,
+):
+    """_excess_at on this thread alone: a parallel launch costs milliseconds on some
+    machines, more than a few thousand poses take."""
+    n_poses = angles.shape[0]
+    excess = np.full(n_poses, -np.inf)
+    beam = np.full(n_poses, -1, dtype=np.int64)
+    over = np.zeros(n_poses)
+    caps = fields_m - error_m
+    _excess_at_rows(
+        angles,
+        base,
+        lengths,
+        link,
+        va,
+        vb,
+        radius,
+        px,
+        py,
+        geo,
+        wedge,
+        error_m,
+        fields_m,
+        caps,
+        field_of_pose,
+        excess,
+        beam,
+        over,
+        0,
+        n_poses,
+    )
+    return excess, beam, over
+
+
+@nb.njit(cache=True, inline="always")
+def _excess_at_rows(
+    angles,
+    base,
+    lengths,
+    link,
+    va,
+    vb,
+    radius,
+    px,
+    py,
+    geo,
+    wedge,
+    error_m,
+    fields_m,
+    caps,
+    field_of_pose,
+    excess,
+    beam,
+    over,
+    start,
+    stop,
+) -> None:
+    """Poses start..stop of _excess_at into excess, beam, over."""
+    n_joints = angles.shape[1]
+    n = fields_m.shape[1]
+    req = np.full(n, NOTHING)
+    seg = np.empty((link.shape[0], 4))
+    jx, jy = np.empty(n_joints + 1), np.empty(n_joints + 1)
+    cs, sn = np.empty(n_joints), np.empty(n_joints)
+    for q in range(start, stop):
+        segments_into(angles, q, base, lengths, link, va, vb, jx, jy, cs, sn, seg)
+        f = field_of_pose[q]
+        o, lo, hi = _pose_into(req, seg, radius, px, py, geo, wedge, caps[f])
+        over[q] = o
+        for i in range(lo, hi + 1):
+            if req[i] >= 0.0:
+                e = req[i] + error_m - fields_m[f, i]
+                if e > excess[q]:
+                    excess[q] = e
+                    beam[q] = i
+            req[i] = NOTHING
 
 
 @nb.njit(cache=True, parallel=True)
@@ -378,7 +478,8 @@ def pose_excess_at(
     without the (n, S, 4) array of piece ends (each pose's are placed in a scratch)."""
     angles = np.ascontiguousarray(angles_deg, dtype=np.float64)
     n_chunks = max(1, min(len(angles), 4 * nb.get_num_threads()))
-    return _excess_at(
+    kernel = _excess_at if len(angles) >= PARALLEL_MIN else _excess_at_serial
+    return kernel(
         angles,
         chain.base_m,
         chain.lengths_m,

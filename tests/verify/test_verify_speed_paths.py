@@ -190,3 +190,21 @@ def test_distinct_is_numpy_unique():
         _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
         got_first, got_inverse = distinct(key)
         assert np.array_equal(got_first, first) and np.array_equal(got_inverse, inverse.ravel())
+
+
+def test_one_thread_and_many_give_the_same_numbers(monkeypatch):
+    """Small batches run on one thread (a parallel launch costs milliseconds): the
+    serial and parallel kernels agree bit for bit, whichever side of the limit."""
+    from fieldc.verify import arm, exact
+    from fieldc.verify.falsify import random_poses
+
+    s = _synthetic_setup("small", 9, **SCANNER_IN_THE_WAY)
+    poses = random_poses(s, 3000, np.random.default_rng(1))
+    field = s.field_of_pose(poses)
+    args = (s.chain, s.pieces, poses, s.beams, s.error_m, s.fields_m, field)
+    serial_ex, serial_seg = exact.pose_excess_at(*args), s.segments_m(poses)
+    monkeypatch.setattr(exact, "PARALLEL_MIN", 1)
+    monkeypatch.setattr(arm, "SERIAL_BELOW", 1)
+    for a, b in zip(serial_ex, exact.pose_excess_at(*args), strict=True):
+        assert np.array_equal(a, b)
+    assert np.array_equal(serial_seg, s.segments_m(poses))
