@@ -19,6 +19,7 @@ arm point lies outside the field of view (a scanner inside a piece sees it every
 from __future__ import annotations
 
 import math
+from concurrent.futures import ThreadPoolExecutor
 
 import numba as nb
 import numpy as np
@@ -303,8 +304,8 @@ def _excess_at_rows(
             req[i] = NOTHING
 
 
-@nb.njit(cache=True, parallel=True)
-def _grid_excess(
+@nb.njit(cache=True, nogil=True)
+def _grid_excess_rows(
     point,
     field_of_pose,
     shape,
@@ -322,8 +323,12 @@ def _grid_excess(
     wedge,
     error_m,
     fields_m,
-    n_chunks,
-):
+    excess,
+    beam,
+    over,
+    start,
+    stop,
+) -> None:
     """_excess of grid points: point (n,) flat C-order indices into the grid of shape
     (n_joints,) points per joint, joint j's angles edges[edge_start[j]:].
 
@@ -332,15 +337,11 @@ def _grid_excess(
     grid point's joints 0..m, and used again while those stay (grid points come in C
     order, the last joint fastest). Per beam a requirement is a maximum over pieces, the
     fov overshoot a maximum and the beams touched a range, so the pieces can be taken
-    in any grouping: the numbers are those of _excess."""
-    n_poses = point.shape[0]
+    in any grouping: the numbers are those of _excess. Rows start..stop, into excess,
+    beam, over, on the calling thread (no GIL held)."""
     n_joints = shape.shape[0]
     n_fields, n = fields_m.shape
     n_pieces = link.shape[0]
-    excess = np.full(n_poses, -np.inf)
-    beam = np.full(n_poses, -1, dtype=np.int64)
-    over = np.zeros(n_poses)
-    per = (n_poses + n_chunks - 1) // n_chunks
     caps = fields_m - error_m
     stride = np.ones(n_joints, dtype=np.int64)
     for j in range(n_joints - 2, -1, -1):
@@ -352,65 +353,63 @@ def _grid_excess(
             if link[s] == m:
                 first[m + 1] += 1
     levels = n_joints - 1
-    for c in nb.prange(n_chunks):
-        req = np.full(n, NOTHING)
-        seg = np.empty((n_pieces, 4))
-        ang = np.empty((1, n_joints))
-        jx, jy = np.empty(n_joints + 1), np.empty(n_joints + 1)
-        cs, sn = np.empty(n_joints), np.empty(n_joints)
-        kept = np.full((max(levels, 1), n_fields, n), NOTHING)
-        key = np.full((max(levels, 1), n_fields), -1, dtype=np.int64)
-        k_over = np.zeros((max(levels, 1), n_fields))
-        k_lo = np.full((max(levels, 1), n_fields), n, dtype=np.int64)
-        k_hi = np.full((max(levels, 1), n_fields), -1, dtype=np.int64)
-        for q in range(c * per, min(n_poses, (c + 1) * per)):
-            p = point[q]
-            f = field_of_pose[q]
-            for j in range(n_joints):
-                ang[0, j] = edges[edge_start[j] + (p // stride[j]) % shape[j]]
-            segments_into(ang, 0, base, lengths, link, va, vb, jx, jy, cs, sn, seg)
-            o, lo, hi = 0.0, n, -1
-            fresh = False
-            for m in range(levels):
-                prefix = p // stride[m]
-                if fresh or key[m, f] != prefix:
-                    fresh = True
-                    row = kept[m, f]
-                    for i in range(k_lo[m, f], k_hi[m, f] + 1):
-                        row[i] = NOTHING
-                    for i in range(lo, hi + 1):
-                        row[i] = kept[m - 1, f, i]
-                    om, lm, hm = _pose_into(
-                        row,
-                        seg[first[m] : first[m + 1]],
-                        radius[first[m] : first[m + 1]],
-                        px,
-                        py,
-                        geo,
-                        wedge,
-                        caps[f],
-                    )
-                    key[m, f] = prefix
-                    k_over[m, f] = max(o, om)
-                    k_lo[m, f] = min(lo, lm)
-                    k_hi[m, f] = max(hi, hm)
-                o, lo, hi = k_over[m, f], k_lo[m, f], k_hi[m, f]
-            if levels > 0:
+    req = np.full(n, NOTHING)
+    seg = np.empty((n_pieces, 4))
+    ang = np.empty((1, n_joints))
+    jx, jy = np.empty(n_joints + 1), np.empty(n_joints + 1)
+    cs, sn = np.empty(n_joints), np.empty(n_joints)
+    kept = np.full((max(levels, 1), n_fields, n), NOTHING)
+    key = np.full((max(levels, 1), n_fields), -1, dtype=np.int64)
+    k_over = np.zeros((max(levels, 1), n_fields))
+    k_lo = np.full((max(levels, 1), n_fields), n, dtype=np.int64)
+    k_hi = np.full((max(levels, 1), n_fields), -1, dtype=np.int64)
+    for q in range(start, stop):
+        p = point[q]
+        f = field_of_pose[q]
+        for j in range(n_joints):
+            ang[0, j] = edges[edge_start[j] + (p // stride[j]) % shape[j]]
+        segments_into(ang, 0, base, lengths, link, va, vb, jx, jy, cs, sn, seg)
+        o, lo, hi = 0.0, n, -1
+        fresh = False
+        for m in range(levels):
+            prefix = p // stride[m]
+            if fresh or key[m, f] != prefix:
+                fresh = True
+                row = kept[m, f]
+                for i in range(k_lo[m, f], k_hi[m, f] + 1):
+                    row[i] = NOTHING
                 for i in range(lo, hi + 1):
-                    req[i] = kept[levels - 1, f, i]
-            om, lm, hm = _pose_into(
-                req, seg[first[levels] :], radius[first[levels] :], px, py, geo, wedge, caps[f]
-            )
-            over[q] = max(o, om)
-            lo, hi = min(lo, lm), max(hi, hm)
+                    row[i] = kept[m - 1, f, i]
+                om, lm, hm = _pose_into(
+                    row,
+                    seg[first[m] : first[m + 1]],
+                    radius[first[m] : first[m + 1]],
+                    px,
+                    py,
+                    geo,
+                    wedge,
+                    caps[f],
+                )
+                key[m, f] = prefix
+                k_over[m, f] = max(o, om)
+                k_lo[m, f] = min(lo, lm)
+                k_hi[m, f] = max(hi, hm)
+            o, lo, hi = k_over[m, f], k_lo[m, f], k_hi[m, f]
+        if levels > 0:
             for i in range(lo, hi + 1):
-                if req[i] >= 0.0:
-                    e = req[i] + error_m - fields_m[f, i]
-                    if e > excess[q]:
-                        excess[q] = e
-                        beam[q] = i
-                req[i] = NOTHING
-    return excess, beam, over
+                req[i] = kept[levels - 1, f, i]
+        om, lm, hm = _pose_into(
+            req, seg[first[levels] :], radius[first[levels] :], px, py, geo, wedge, caps[f]
+        )
+        over[q] = max(o, om)
+        lo, hi = min(lo, lm), max(hi, hm)
+        for i in range(lo, hi + 1):
+            if req[i] >= 0.0:
+                e = req[i] + error_m - fields_m[f, i]
+                if e > excess[q]:
+                    excess[q] = e
+                    beam[q] = i
+            req[i] = NOTHING
 
 
 @nb.njit(cache=True, parallel=True)
@@ -515,8 +514,11 @@ def grid_excess_m(
     if (np.diff(pieces.link) < 0).any():
         raise ValueError("pieces must be ordered by link")
     point = np.ascontiguousarray(point, dtype=np.int64)
-    n_chunks = max(1, min(len(point), 4 * nb.get_num_threads()))
-    return _grid_excess(
+    n = len(point)
+    excess = np.full(n, -np.inf)
+    beam = np.full(n, -1, dtype=np.int64)
+    over = np.zeros(n)
+    args = (
         point,
         np.ascontiguousarray(field_of_pose, dtype=np.int64),
         np.array([len(e) for e in edges_deg], dtype=np.int64),
@@ -534,8 +536,31 @@ def grid_excess_m(
         bool(beams.wedge),
         float(error_m),
         np.ascontiguousarray(fields_m, dtype=np.float64),
-        n_chunks,
+        excess,
+        beam,
+        over,
     )
+    # stretches on Python threads (the kernel holds no GIL): numba's omp launch costs
+    # milliseconds a call here, a thread pool's wake-up microseconds
+    workers = max(1, nb.get_num_threads())
+    per = -(-n // (2 * workers)) if n else 1
+    stretches = [(a, min(n, a + per)) for a in range(0, n, per)]
+    if len(stretches) <= 1 or n < PARALLEL_MIN:
+        for a, b in stretches:
+            _grid_excess_rows(*args, a, b)
+    else:
+        list(_pool(workers).map(lambda ab: _grid_excess_rows(*args, *ab), stretches))
+    return excess, beam, over
+
+
+_POOLS: dict[int, ThreadPoolExecutor] = {}
+
+
+def _pool(workers: int) -> ThreadPoolExecutor:
+    """One thread pool per size, kept for the process (threads idle between batches)."""
+    if workers not in _POOLS:
+        _POOLS[workers] = ThreadPoolExecutor(max_workers=workers)
+    return _POOLS[workers]
 
 
 def pose_requirements_m(

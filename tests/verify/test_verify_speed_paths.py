@@ -133,7 +133,7 @@ SCANNER_IN_THE_WAY = {"position: [-0.6, 0.9]": "position: [0.9, 0.2]"}
         ("ray", SCANNER_IN_THE_WAY),
     ],
 )
-def test_grid_corners_and_their_excess_match_the_plain_route(name, replace):
+def test_grid_corners_and_their_excess_match_the_plain_route(name, replace, monkeypatch):
     from fieldc.verify.exact import INSIDE, grid_excess_m, pose_excess_at, pose_excess_m
     from fieldc.verify.falsify import corner_pairs, grid_poses
 
@@ -154,6 +154,15 @@ def test_grid_corners_and_their_excess_match_the_plain_route(name, replace):
     ):
         for g, w in zip(got, want, strict=True):
             assert np.array_equal(g, w)
+    # on the thread pool too, in stretches (each keeps its own first links)
+    from fieldc.verify import exact
+
+    monkeypatch.setattr(exact, "PARALLEL_MIN", 1)
+    got = grid_excess_m(
+        s.chain, s.pieces, s.edges_deg, point, s.beams, s.error_m, s.fields_m, field
+    )
+    for g, w in zip(got, want, strict=True):
+        assert np.array_equal(g, w)
     # any stretch of grid points (a batch), not only all of them from the first
     a, b = len(point) // 3, len(point) // 3 + 101
     part = grid_excess_m(
