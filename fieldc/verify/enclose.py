@@ -24,9 +24,9 @@ import threading
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
-import shapely
 
 from fieldc.verify.arm import beam_geometry, motion_bound_m, to_plane
+from fieldc.verify.polygons import from_flat_rings, polygons
 from fieldc.verify.region import RESOLUTION_M
 from fieldc.verify.setup import Setup
 from fieldc.verify.swept import (
@@ -37,13 +37,14 @@ from fieldc.verify.swept import (
     tapered_capsules_m,
 )
 from fieldc.verify.zonotope import (
-    first_order_hulls,
+    first_order_hulls_into,
     remainder_m,
-    rounded_polygons,
+    rounded_rings_flat,
     rounded_slack_m,
 )
 
-CHUNK = 8192  # cells per work unit
+CHUNK = 8192  # cells per work unit, at most
+MIN_CHUNK = 256  # cells per work unit, at least (smaller batches are split 4 per worker)
 MIN_RADIUS_M = 1e-6  # keeps every polygon two-dimensional
 DISPUTE_M = RESOLUTION_M  # shapely's resolution: a polygon leaving the region by more is disputed
 
@@ -82,21 +83,36 @@ class Evaluator:
         self.pool.shutdown()
 
     def run(self, centres_deg, halves_deg, field, links):
-        n = len(field)
-        starts = list(range(0, n, CHUNK))
-        ok = np.ones((n, self.links), dtype=bool)
-        slack = np.full((n, self.links), np.inf)
-        if not starts:
-            return ok, slack
-        sl = [slice(a, a + CHUNK) for a in starts]
-        parts = self.pool.map(
-            lambda x: self._chunk(centres_deg[x], halves_deg[x], field[x], links), sl
-        )
-        for x, (o, sk, counts) in zip(sl, parts, strict=True):
-            ok[x], slack[x] = o, sk
-            for k, v in counts.items():
-                self.counts[k] += v
-        return ok, slack
+        return self.run_many([((centres_deg, halves_deg), field, links)])[0]
+
+    def run_many(self, jobs):
+        """Several batches at once, every chunk of every batch shared among the workers.
+
+        jobs: [(boxes, field (n,), links)], boxes either (centres_deg, halves_deg), each
+        (n, n_joints), or lookup cells: (n,) flat C-order indices, their widened boxes
+        made chunk by chunk (Setup.cell_boxes). Returns [(ok, slack_m)] as run."""
+        total = sum(len(field) for _, field, _ in jobs)
+        size = min(CHUNK, max(MIN_CHUNK, -(-total // (4 * self.workers))))
+        out, tasks = [], []
+        for k, (_, field, _) in enumerate(jobs):
+            n = len(field)
+            out.append((np.ones((n, self.links), dtype=bool), np.full((n, self.links), np.inf)))
+            tasks += [(k, slice(a, a + size)) for a in range(0, n, size)]
+
+        def work(task):
+            k, x = task
+            boxes, field, links = jobs[k]
+            if isinstance(boxes, tuple):
+                centres, halves = boxes[0][x], boxes[1][x]
+            else:
+                centres, halves = self.s.cell_boxes(boxes[x])
+            return self._chunk(centres, halves, field[x], links)
+
+        for (k, x), (o, sk, counts) in zip(tasks, self.pool.map(work, tasks), strict=True):
+            out[k][0][x], out[k][1][x] = o, sk
+            for name, v in counts.items():
+                self.counts[name] += v
+        return out
 
     def _chunk(self, centres_deg, halves_deg, field, links):
         s = self.s
@@ -104,14 +120,32 @@ class Evaluator:
         regions = getattr(self._local, "regions", None)
         if regions is None:
             regions = self._local.regions = s.regions.copy()
+            self._local.scratch = Scratch()
         joints, phi = s.chain.frames(centres_deg)
         cx = Context(s, regions, self.geo, self.pos, joints, phi, np.radians(halves_deg), field)
+        cx.scratch = self._local.scratch
         ok = np.ones((n, self.links), dtype=bool)
         slack = np.full((n, self.links), np.inf)
         all_rows = np.arange(n)
         for m in links:
             ok[:, m], slack[:, m] = cx.link(m, all_rows)
         return ok, slack, cx.counts
+
+
+class Scratch:
+    """One worker's reused buffers (fresh memory is slow to touch on some machines): a
+    view of the wanted shape into a flat buffer per name, grown when too small. A view
+    is valid until the same name is asked for again."""
+
+    def __init__(self):
+        self._flat: dict[str, np.ndarray] = {}
+
+    def take(self, name: str, shape: tuple[int, ...], dtype=np.float64) -> np.ndarray:
+        size = int(np.prod(shape))
+        flat = self._flat.get(name)
+        if flat is None or flat.size < size or flat.dtype != dtype:
+            flat = self._flat[name] = np.empty(max(size, 1), dtype=dtype)
+        return flat[:size].reshape(shape)
 
 
 class Context:
@@ -122,6 +156,26 @@ class Context:
         self.px, self.py = pos
         self.joints, self.phi, self.h, self.field = joints, phi, h_rad, field
         self.counts = {"shapes": 0, "placed": 0, "shapely": 0, "exact_only": 0, "disputed": 0}
+        self.scratch = Scratch()
+
+    def hulls(self, points, joints, ng, h):
+        """first_order_hulls into this worker's buffers (valid until the next call)."""
+        n, k = points.shape[0], points.shape[1]
+        hull = self.scratch.take("hull", (n, 2 * ng * k + 1, 2))
+        count = self.scratch.take("count", (n,), np.int64)
+        first_order_hulls_into(points, joints, ng, h, hull, count)
+        return hull, count
+
+    def rounded(self, hull, count, rho, rows) -> np.ndarray:
+        """Shapely polygons of the hulls rows dilated by rho: zonotope.rounded_polygons
+        without the padding (repeats of the last corner: the same point set, fewer
+        corners for shapely to test)."""
+        flat = self.scratch.take("rings", (len(rows) * (SEGMENTS + hull.shape[1] + 1), 2))
+        offsets = self.scratch.take("offsets", (len(rows) + 1,), np.int64)
+        rounded_rings_flat(
+            hull, count, rho, np.asarray(rows, dtype=np.int64), SEGMENTS, flat, offsets
+        )
+        return from_flat_rings(flat, offsets)
 
     def slack_args(self, rows):
         return (
@@ -178,7 +232,7 @@ class Context:
                 )
             )
             ex = polygon_slack_m(coords, *self.slack_args(rows[miss]))
-            ok3, slack3 = self.judge(rows[miss], ex, lambda sub: shapely.polygons(coords[sub]))
+            ok3, slack3 = self.judge(rows[miss], ex, lambda sub: polygons(coords[sub]))
             ok[miss] = ok2 & ok3
             slack[miss] = np.maximum(slack[miss], np.minimum(slack2, slack3))
         return ok, slack
@@ -196,14 +250,12 @@ class Context:
         rho_z = np.maximum(
             float(s.fields_margin_m) + remainder_m(s.chain.lengths_m, m, far, h), MIN_RADIUS_M
         )
-        hull, count = first_order_hulls(pts, self.joints[rows], m + 1, h)
+        hull, count = self.hulls(pts, self.joints[rows], m + 1, h)
         exact = rounded_slack_m(hull, count, rho_z, *self.slack_args(rows))
         return self.judge(
             rows,
             exact,
-            lambda sub: shapely.polygons(
-                rounded_polygons(hull[sub], count[sub], rho_z[sub], SEGMENTS)
-            ),
+            lambda sub: self.rounded(hull, count, rho_z, sub),
         )
 
     def pieces(self, m: int, rows):
@@ -225,7 +277,7 @@ class Context:
                 remainder_m(s.chain.lengths_m, m, float(np.hypot(*pc.vb_m[p])), h),
             )
             rho_z = np.maximum(pc.radius_m[p] + e, MIN_RADIUS_M)
-            hull, count = first_order_hulls(np.stack([at, bt], axis=1), joints, m + 1, h)
+            hull, count = self.hulls(np.stack([at, bt], axis=1), joints, m + 1, h)
             exact = rounded_slack_m(hull, count, rho_z, *self.slack_args(rows))
             use_caps = np.zeros(len(rows), dtype=bool)
             ra = rb = None
@@ -258,12 +310,10 @@ class Context:
                 z = ~use_caps[sub]
                 if z.any():
                     r = sub[z]
-                    out[z] = shapely.polygons(
-                        rounded_polygons(hull[r], count[r], rho_z[r], SEGMENTS)
-                    )
+                    out[z] = self.rounded(hull, count, rho_z, r)
                 if (~z).any():
                     r = sub[~z]
-                    out[~z] = shapely.polygons(tapered_capsules_m(at[r], ra[r], bt[r], rb[r]))
+                    out[~z] = polygons(tapered_capsules_m(at[r], ra[r], bt[r], rb[r]))
                 return out
 
             o, sl = self.judge(rows, exact, polygon_of)

@@ -42,9 +42,9 @@ def remainder_m(
 
 
 @nb.njit(cache=True, inline="always")
-def _zonotope_into(cx, cy, joints, q, ng, h, pts, start, gx, gy, ga) -> int:
+def _zonotope_into(cx, cy, joints, q, ng, h, pts, start, gx, gy, ga, order) -> int:
     """The 2 ng corners of zonotope p + sum_j [-h_j, h_j] g_j, g_j = i (p - J_j), into
-    pts[start:] (gx, gy, ga: scratch (ng,)); returns how many were written."""
+    pts[start:] (gx, gy, ga, order: scratch (ng,)); returns how many were written."""
     sx, sy = cx, cy
     for j in range(ng):
         x = -(cy - joints[q, j, 1]) * h[q, j]
@@ -54,7 +54,7 @@ def _zonotope_into(cx, cy, joints, q, ng, h, pts, start, gx, gy, ga) -> int:
         gx[j], gy[j], ga[j] = x, y, math.atan2(y, x)
         sx -= x
         sy -= y
-    order = np.argsort(ga)
+    _argsort_into(ga, ng, order)
     k = start
     x, y = sx, sy
     for t in range(ng):
@@ -71,32 +71,44 @@ def _zonotope_into(cx, cy, joints, q, ng, h, pts, start, gx, gy, ga) -> int:
 
 
 @nb.njit(cache=True, inline="always")
-def _hull_into(pts, n, out) -> int:
-    """Convex hull (monotone chain, counter-clockwise, no repeated or collinear corners)
-    of pts[:n] into out (room for n + 1); returns the corner count (1 if all coincide)."""
-    idx = np.arange(n)
-    for i in range(1, n):  # insertion sort by (x, y)
+def _argsort_into(keys, n, order) -> None:
+    """order[:n] = np.argsort(keys[:n]) without allocating: a stable insertion sort,
+    which is what numba's argsort does below 16 keys (no NaN here: atan2 of numbers)."""
+    if n > 15:
+        order[:n] = np.argsort(keys[:n])
+        return
+    for i in range(n):
+        v = keys[i]
         j = i
-        while j > 0:
-            a, b = idx[j - 1], idx[j]
-            if pts[a, 0] > pts[b, 0] or (pts[a, 0] == pts[b, 0] and pts[a, 1] > pts[b, 1]):
-                idx[j - 1], idx[j] = b, a
-                j -= 1
-            else:
-                break
+        while j > 0 and v < keys[order[j - 1]]:
+            order[j] = order[j - 1]
+            j -= 1
+        order[j] = i
+
+
+@nb.njit(cache=True, inline="always")
+def _hull_into(pts, n, out, xs, ys) -> int:
+    """Convex hull (monotone chain, counter-clockwise, no repeated or collinear corners)
+    of pts[:n] into out (room for n + 1; xs, ys: scratch (n,)); returns the corner count
+    (1 if all coincide)."""
+    for i in range(n):  # insertion sort by (x, y), the points themselves
+        x, y = pts[i, 0], pts[i, 1]
+        j = i
+        while j > 0 and (xs[j - 1] > x or (xs[j - 1] == x and ys[j - 1] > y)):
+            xs[j], ys[j] = xs[j - 1], ys[j - 1]
+            j -= 1
+        xs[j], ys[j] = x, y
     k = 0
     for t in range(n):
-        p = idx[t]
-        while k >= 2 and _cross(out, k, pts[p, 0], pts[p, 1]) <= 0.0:
+        while k >= 2 and _cross(out, k, xs[t], ys[t]) <= 0.0:
             k -= 1
-        out[k, 0], out[k, 1] = pts[p, 0], pts[p, 1]
+        out[k, 0], out[k, 1] = xs[t], ys[t]
         k += 1
     lower = k + 1
     for t in range(n - 2, -1, -1):
-        p = idx[t]
-        while k >= lower and _cross(out, k, pts[p, 0], pts[p, 1]) <= 0.0:
+        while k >= lower and _cross(out, k, xs[t], ys[t]) <= 0.0:
             k -= 1
-        out[k, 0], out[k, 1] = pts[p, 0], pts[p, 1]
+        out[k, 0], out[k, 1] = xs[t], ys[t]
         k += 1
     k -= 1  # the last point repeats the first
     if k == 2 and out[0, 0] == out[1, 0] and out[0, 1] == out[1, 1]:
@@ -111,68 +123,111 @@ def _cross(out, k, x, y) -> float:
     return (ax - ox) * (y - oy) - (ay - oy) * (x - ox)
 
 
-@nb.njit(cache=True, nogil=True)
 def first_order_hulls(points, joints, ng, h):
     """conv(Z(p_0) u ... u Z(p_{K-1})) per cell: points (n, K, 2) body points at the
     centre (a piece's two ends, or an outline's corners); joints (n, n_joints + 1, 2);
     ng = link + 1 generators; h (n, n_joints) radians. Returns corners
     (n, 2 ng K + 1, 2) counter-clockwise (padded by repeating the last) and counts (n,)."""
     n, n_pts = points.shape[0], points.shape[1]
-    cap = 2 * ng * n_pts + 1
-    hull = np.empty((n, cap, 2))
+    hull = np.empty((n, 2 * ng * n_pts + 1, 2))
     count = np.empty(n, dtype=np.int64)
-    pts = np.empty((cap, 2))
-    gx, gy, ga = np.empty(ng), np.empty(ng), np.empty(ng)
-    for q in range(n):
-        k = 0
-        for v in range(n_pts):
-            k += _zonotope_into(
-                points[q, v, 0], points[q, v, 1], joints, q, ng, h, pts, k, gx, gy, ga
-            )
-        c = _hull_into(pts, k, hull[q])
-        for t in range(c, cap):
-            hull[q, t, 0], hull[q, t, 1] = hull[q, c - 1, 0], hull[q, c - 1, 1]
-        count[q] = c
+    first_order_hulls_into(points, joints, ng, h, hull, count)
     return hull, count
 
 
 @nb.njit(cache=True, nogil=True)
+def first_order_hulls_into(points, joints, ng, h, hull, count) -> None:
+    """first_order_hulls into hull (n, 2 ng K + 1, 2) and count (n,) (reused buffers)."""
+    n, n_pts = points.shape[0], points.shape[1]
+    cap = 2 * ng * n_pts + 1
+    pts = np.empty((cap, 2))
+    xs, ys = np.empty(cap), np.empty(cap)
+    gx, gy, ga = np.empty(ng), np.empty(ng), np.empty(ng)
+    order = np.empty(ng, dtype=np.int64)
+    for q in range(n):
+        k = 0
+        for v in range(n_pts):
+            k += _zonotope_into(
+                points[q, v, 0], points[q, v, 1], joints, q, ng, h, pts, k, gx, gy, ga, order
+            )
+        c = _hull_into(pts, k, hull[q], xs, ys)
+        for t in range(c, cap):
+            hull[q, t, 0], hull[q, t, 1] = hull[q, c - 1, 0], hull[q, c - 1, 1]
+        count[q] = c
+
+
 def rounded_polygons(hull, count, rho, segments):
     """The hull dilated by rho (n,), arcs circumscribed: every arc of angle theta gets
     ceil(segments * theta / 2 pi) tangent segments with corners at rho / cos(step / 2).
     Returns (n, segments + cap, 2) corners, padded by repeating the last."""
+    return rounded_rings(hull, count, rho, segments)[:, :-1]
+
+
+def rounded_rings(hull, count, rho, segments):
+    """rounded_polygons' corners as closed rings: (n, segments + cap + 1, 2), the last
+    corner repeating the first (fieldc.verify.polygons.from_closed_rings)."""
     n, cap = hull.shape[0], hull.shape[1]
-    slots = segments + cap
-    out = np.empty((n, slots, 2))
-    two_pi = 2.0 * math.pi
-    for q in range(n):
-        k = count[q]
-        w = 0
-        if k == 1:
-            r = rho[q] / math.cos(math.pi / slots) * (1.0 + FLOAT_GUARD) + FLOAT_GUARD
-            for t in range(slots):
-                a = two_pi * (t + 0.5) / slots
-                out[q, t, 0] = hull[q, 0, 0] + r * math.cos(a)
-                out[q, t, 1] = hull[q, 0, 1] + r * math.sin(a)
-            continue
-        for v in range(k):
-            prev = (v - 1 + k) % k
-            nxt = (v + 1) % k
-            # outward normals of the edges into and out of corner v (counter-clockwise)
-            a0 = math.atan2(-(hull[q, v, 0] - hull[q, prev, 0]), hull[q, v, 1] - hull[q, prev, 1])
-            a1 = math.atan2(-(hull[q, nxt, 0] - hull[q, v, 0]), hull[q, nxt, 1] - hull[q, v, 1])
-            theta = (a1 - a0) % two_pi
-            m = max(1, math.ceil(segments * theta / two_pi))
-            step = theta / m
-            r = rho[q] / math.cos(0.5 * step) * (1.0 + FLOAT_GUARD) + FLOAT_GUARD
-            for t in range(m):
-                a = a0 + (t + 0.5) * step
-                out[q, w, 0] = hull[q, v, 0] + r * math.cos(a)
-                out[q, w, 1] = hull[q, v, 1] + r * math.sin(a)
-                w += 1
-        for t in range(w, slots):
-            out[q, t, 0], out[q, t, 1] = out[q, w - 1, 0], out[q, w - 1, 1]
+    out = np.empty((n, segments + cap + 1, 2))
+    rounded_rings_into(hull, count, rho, np.arange(n), segments, out)
     return out
+
+
+@nb.njit(cache=True, nogil=True)
+def rounded_rings_into(hull, count, rho, rows, segments, out) -> None:
+    """rounded_rings of the hulls rows (k,) into out[:k] ((>= k, segments + cap + 1, 2),
+    a reused buffer): out[i] is hull rows[i] dilated by rho[rows[i]]."""
+    slots = segments + hull.shape[1]
+    for i in range(rows.shape[0]):
+        w = _rounded_ring(hull, count, rho, rows[i], segments, slots, out[i], 0)
+        for t in range(w, slots):
+            out[i, t, 0], out[i, t, 1] = out[i, w - 1, 0], out[i, w - 1, 1]
+        out[i, slots, 0], out[i, slots, 1] = out[i, 0, 0], out[i, 0, 1]
+
+
+@nb.njit(cache=True, nogil=True)
+def rounded_rings_flat(hull, count, rho, rows, segments, flat, offsets) -> None:
+    """The same rings without the padding: ring i (hull rows[i]) is
+    flat[offsets[i]:offsets[i + 1]], its corners and the first again; flat: a buffer of
+    (>= k (segments + cap + 1), 2), offsets (k + 1,) out (shapely's ragged layout)."""
+    slots = segments + hull.shape[1]
+    at = 0
+    for i in range(rows.shape[0]):
+        offsets[i] = at
+        w = _rounded_ring(hull, count, rho, rows[i], segments, slots, flat, at)
+        flat[at + w, 0], flat[at + w, 1] = flat[at, 0], flat[at, 1]
+        at += w + 1
+    offsets[rows.shape[0]] = at
+
+
+@nb.njit(cache=True, inline="always")
+def _rounded_ring(hull, count, rho, q, segments, slots, out, start) -> int:
+    """The corners of hull q dilated by rho[q] into out[start:]; returns how many."""
+    two_pi = 2.0 * math.pi
+    k = count[q]
+    if k == 1:
+        r = rho[q] / math.cos(math.pi / slots) * (1.0 + FLOAT_GUARD) + FLOAT_GUARD
+        for t in range(slots):
+            a = two_pi * (t + 0.5) / slots
+            out[start + t, 0] = hull[q, 0, 0] + r * math.cos(a)
+            out[start + t, 1] = hull[q, 0, 1] + r * math.sin(a)
+        return slots
+    w = start
+    for v in range(k):
+        prev = (v - 1 + k) % k
+        nxt = (v + 1) % k
+        # outward normals of the edges into and out of corner v (counter-clockwise)
+        a0 = math.atan2(-(hull[q, v, 0] - hull[q, prev, 0]), hull[q, v, 1] - hull[q, prev, 1])
+        a1 = math.atan2(-(hull[q, nxt, 0] - hull[q, v, 0]), hull[q, nxt, 1] - hull[q, v, 1])
+        theta = (a1 - a0) % two_pi
+        m = max(1, math.ceil(segments * theta / two_pi))
+        step = theta / m
+        r = rho[q] / math.cos(0.5 * step) * (1.0 + FLOAT_GUARD) + FLOAT_GUARD
+        for t in range(m):
+            a = a0 + (t + 0.5) * step
+            out[w, 0] = hull[q, v, 0] + r * math.cos(a)
+            out[w, 1] = hull[q, v, 1] + r * math.sin(a)
+            w += 1
+    return w - start
 
 
 @nb.njit(cache=True, nogil=True)

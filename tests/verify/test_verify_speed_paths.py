@@ -1,0 +1,219 @@
+"""verify's fast paths against the plain routes they replace: the same numbers, bit for
+bit (the proof's counts and slacks must not move when only the speed changes)."""
+
+from __future__ import annotations
+
+import textwrap
+
+import numpy as np
+import pytest
+import shapely
+
+from fieldc.verify.polygons import from_closed_rings, from_flat_rings, polygons
+from fieldc.verify.swept import tapered_capsules_m
+from fieldc.verify.zonotope import (
+    first_order_hulls,
+    rounded_polygons,
+    rounded_rings,
+    rounded_rings_flat,
+)
+
+
+def _hulls(rng, n: int, n_pts: int, ng: int):
+    pts = rng.normal(size=(n, n_pts, 2))
+    joints = rng.normal(size=(n, ng + 1, 2))
+    h = rng.uniform(0.0, 0.05, size=(n, ng))
+    h[: n // 4] = 0.0  # every zonotope a point: hulls of coinciding or collinear corners
+    pts[: n // 8, 1:] = pts[: n // 8, :1]
+    return first_order_hulls(pts, joints, ng, h)
+
+
+def test_ragged_polygons_are_shapelys_polygons():
+    rng = np.random.default_rng(3)
+    hull, count = _hulls(rng, 400, 4, 4)
+    rho = rng.uniform(1e-6, 0.3, size=len(count))
+    corners = rounded_polygons(hull, count, rho, 64)
+    want = shapely.to_wkb(shapely.polygons(corners))
+    assert (shapely.to_wkb(polygons(corners)) == want).all()
+    assert (shapely.to_wkb(from_closed_rings(rounded_rings(hull, count, rho, 64))) == want).all()
+    a, b = rng.normal(size=(50, 2)), rng.normal(size=(50, 2))
+    ra, rb = rng.uniform(0.01, 1.0, 50), rng.uniform(0.01, 1.0, 50)
+    caps = tapered_capsules_m(a, ra, b, rb)
+    assert (shapely.to_wkb(polygons(caps)) == shapely.to_wkb(shapely.polygons(caps))).all()
+    assert len(polygons(np.empty((0, 5, 2)))) == 0
+
+
+def test_flat_rings_are_the_padded_rings_without_their_padding():
+    rng = np.random.default_rng(4)
+    hull, count = _hulls(rng, 300, 4, 4)
+    rho = rng.uniform(1e-6, 0.3, size=len(count))
+    padded = rounded_rings(hull, count, rho, 64)
+    rows = np.flatnonzero(rng.random(len(count)) < 0.7)
+    flat = np.empty((len(rows) * padded.shape[1], 2))
+    offsets = np.empty(len(rows) + 1, dtype=np.int64)
+    rounded_rings_flat(hull, count, rho, rows, 64, flat, offsets)
+    for i, q in enumerate(rows):
+        ring = flat[offsets[i] : offsets[i + 1]]
+        w = len(ring) - 1
+        assert np.array_equal(ring[:w], padded[q, :w]) and np.array_equal(ring[w], padded[q, 0])
+        assert (padded[q, w:-1] == padded[q, w - 1]).all()  # what was left out: repeats
+    got = from_flat_rings(flat, offsets)
+    want = shapely.polygons(np.stack([padded[q] for q in rows]))
+    assert shapely.equals(got, want).all()
+
+
+def _synthetic_setup(name: str, seed: int, **replace):
+    """A Setup of a generated machine with random fields: some far too small, some beams
+    without a field, so the exact evaluator finds excesses, misses and fov overshoots."""
+    from verifyhelpers import GENERATED
+
+    from fieldc.machine import check_machine_text
+    from fieldc.outdir.agreement import grid_counts
+    from fieldc.verify.integrity import Build
+    from fieldc.verify.setup import make_setup
+
+    text = textwrap.dedent(GENERATED[name])
+    for a, b in replace.items():
+        text = text.replace(a, b)
+    m = check_machine_text(text, f"{name}.yaml")
+    rng = np.random.default_rng(seed)
+    counts = grid_counts(m)
+    n_fields = 4
+    dist = rng.integers(300, 6000, size=(n_fields, m.scanner.beams))
+    dist[rng.random(dist.shape) < 0.05] = 0
+    dist[0] = 15000  # one field covers every pose
+    build = Build(
+        machine=m,
+        distances_mm=dist.astype(np.int64),
+        counts=tuple(counts),
+        field_of_cell=rng.integers(0, n_fields, size=int(np.prod(counts))).astype(np.int64),
+        fallback=None,
+        widen_deg=np.zeros(len(counts)),
+        method="fieldc",
+        proved_claim=True,
+    )
+    return make_setup(build)
+
+
+def _reference_corner_tests(setup):
+    """The plain numpy route: every cell's fields around every grid point, sorted."""
+    import itertools
+
+    counts = setup.build.counts
+    grid_shape = tuple(c + 1 for c in counts)
+    padded = np.pad(setup.build.field_of_cell.reshape(counts), 1, constant_values=-1)
+    around = np.stack(
+        [
+            padded[
+                tuple(slice(1 - o, 1 - o + n) for o, n in zip(off, grid_shape, strict=True))
+            ].ravel()
+            for off in itertools.product((0, 1), repeat=len(counts))
+        ],
+        axis=1,
+    )
+    around.sort(axis=1)
+    fresh = np.ones(around.shape, dtype=bool)
+    fresh[:, 1:] = around[:, 1:] != around[:, :-1]
+    point, slot = np.nonzero(fresh & (around >= 0))
+    return point, around[point, slot]
+
+
+# the small arm with its scanner where the boom sweeps: inside the arm, or seeing it leave
+# the field of view
+SCANNER_IN_THE_WAY = {"position: [-0.6, 0.9]": "position: [0.9, 0.2]"}
+
+
+@pytest.mark.parametrize(
+    ("name", "replace"),
+    [
+        ("small", {}),
+        ("small", SCANNER_IN_THE_WAY),
+        ("outline_mirrored", {}),
+        ("ray", {}),
+        ("ray", SCANNER_IN_THE_WAY),
+    ],
+)
+def test_grid_corners_and_their_excess_match_the_plain_route(name, replace, monkeypatch):
+    from fieldc.verify.exact import INSIDE, grid_excess_m, pose_excess_at, pose_excess_m
+    from fieldc.verify.falsify import corner_pairs, grid_poses
+
+    s = _synthetic_setup(name, 7, **replace)
+    point, field = corner_pairs(s)
+    want_point, want_field = _reference_corner_tests(s)
+    assert np.array_equal(point, want_point) and np.array_equal(field, want_field)
+    poses = grid_poses(s, point)
+    want = pose_excess_m(
+        s.segments_m(poses), s.pieces.radius_m, s.beams, s.error_m, s.fields_m, field
+    )
+    assert (want[0] > 1e-9).any() and (want[0] < 0).any()  # the test sees failures too
+    if replace:  # the scanner inside the arm at some poses, the arm out of view at others
+        assert (want[2] >= INSIDE).any() and ((want[2] > 0) & (want[2] < INSIDE)).any()
+    for got in (
+        grid_excess_m(s.chain, s.pieces, s.edges_deg, point, s.beams, s.error_m, s.fields_m, field),
+        pose_excess_at(s.chain, s.pieces, poses, s.beams, s.error_m, s.fields_m, field),
+    ):
+        for g, w in zip(got, want, strict=True):
+            assert np.array_equal(g, w)
+    # on the thread pool too, in stretches (each keeps its own first links)
+    from fieldc.verify import exact
+
+    monkeypatch.setattr(exact, "PARALLEL_MIN", 1)
+    got = grid_excess_m(
+        s.chain, s.pieces, s.edges_deg, point, s.beams, s.error_m, s.fields_m, field
+    )
+    for g, w in zip(got, want, strict=True):
+        assert np.array_equal(g, w)
+    # any stretch of grid points (a batch), not only all of them from the first
+    a, b = len(point) // 3, len(point) // 3 + 101
+    part = grid_excess_m(
+        s.chain, s.pieces, s.edges_deg, point[a:b], s.beams, s.error_m, s.fields_m, field[a:b]
+    )
+    for g, w in zip(part, want, strict=True):
+        assert np.array_equal(g, w[a:b])
+
+
+@pytest.mark.parametrize("value", [True, 1.0, "1", None])
+def test_lookup_value_that_is_no_field_index(small, value):
+    """The lookup's values are checked by type once per type, not once per value: a
+    single odd value among the integers still fails integrity."""
+    from verifyhelpers import load, rewrite, run_verify
+
+    lookup = load(small, "lookup.json")
+    lookup["field_of_cell"][5] = value
+    rewrite(small, "lookup.json", lookup, rehash=True)
+    code, _, err = run_verify(small)
+    assert code == 3
+    assert "integrity: lookup.json: field_of_cell holds values that are not field indices" in err
+
+
+def test_distinct_is_numpy_unique():
+    from fieldc.verify.proof import distinct
+
+    rng = np.random.default_rng(2)
+    for key in (
+        rng.integers(0, 50, 1000),
+        rng.integers(0, 10**9, 1000),  # sparse: numpy's route
+        np.sort(rng.integers(0, 5000, 3000)),
+        np.array([7]),
+    ):
+        _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
+        got_first, got_inverse = distinct(key)
+        assert np.array_equal(got_first, first) and np.array_equal(got_inverse, inverse.ravel())
+
+
+def test_one_thread_and_many_give_the_same_numbers(monkeypatch):
+    """Small batches run on one thread (a parallel launch costs milliseconds): the
+    serial and parallel kernels agree bit for bit, whichever side of the limit."""
+    from fieldc.verify import arm, exact
+    from fieldc.verify.falsify import random_poses
+
+    s = _synthetic_setup("small", 9, **SCANNER_IN_THE_WAY)
+    poses = random_poses(s, 3000, np.random.default_rng(1))
+    field = s.field_of_pose(poses)
+    args = (s.chain, s.pieces, poses, s.beams, s.error_m, s.fields_m, field)
+    serial_ex, serial_seg = exact.pose_excess_at(*args), s.segments_m(poses)
+    monkeypatch.setattr(exact, "PARALLEL_MIN", 1)
+    monkeypatch.setattr(arm, "SERIAL_BELOW", 1)
+    for a, b in zip(serial_ex, exact.pose_excess_at(*args), strict=True):
+        assert np.array_equal(a, b)
+    assert np.array_equal(serial_seg, s.segments_m(poses))
