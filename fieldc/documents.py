@@ -69,7 +69,7 @@ def lookup_doc(state) -> dict:
             }
             for j, n in zip(m.arm.joints, state.grid.counts, strict=True)
         ],
-        "field_of_cell": [int(x) for x in state.group],
+        "field_of_cell": np.asarray(state.group, dtype=np.int64).tolist(),
         "outside": {
             "policy": m.outside,
             "field": None if state.fallback is None else int(state.fallback),

@@ -28,7 +28,7 @@ def dumps(doc: object) -> bytes:
         if isinstance(node, dict):
             return {k: mark(v) for k, v in node.items()}
         if isinstance(node, (list, tuple)):
-            if node and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in node):
+            if node and _numbers(node):
                 flat.append(json.dumps(list(node), allow_nan=False, separators=(",", ":")))
                 return f"\x00{len(flat) - 1}\x00"
             return [mark(v) for v in node]
@@ -38,6 +38,14 @@ def dumps(doc: object) -> bytes:
     for i, rendered in enumerate(flat):
         text = text.replace(f'"\\u0000{i}\\u0000"', rendered, 1)
     return (text + "\n").encode()
+
+
+def _numbers(items: list | tuple) -> bool:
+    """Every item an int or a float (bools are not numbers here); a long list of plain
+    ints and floats (a lookup table) is told by the set of its types."""
+    if set(map(type, items)) <= {int, float}:
+        return True
+    return all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in items)
 
 
 def sha256(data: bytes) -> str:

@@ -21,7 +21,7 @@ def _subsample(shown: int, total: int) -> str:
 
 def machine(cells: Cells, poses: np.ndarray, traces: int, margin_m: float) -> Html:
     listing = "; ".join(
-        f"{k + 1}: {_pose(cells, cells.centres_deg[c])}" for k, c in enumerate(poses)
+        f"{k + 1}: {_pose(cells, cells.centres_at([c])[0])}" for k, c in enumerate(poses)
     )
     return Html(
         esc(

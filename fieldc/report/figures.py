@@ -156,8 +156,8 @@ def machine_figure(
 
     poses: (p,) cell indices drawn as bodies; traces: (t,) cell indices drawn as lines.
     """
-    chains = joint_positions_m(machine.arm, cells.centres_deg[traces])
-    bodies = scene.arm_outlines_m(machine, cells.centres_deg[poses], machine.fields.margin_m)
+    chains = joint_positions_m(machine.arm, cells.centres_at(traces))
+    bodies = scene.arm_outlines_m(machine, cells.centres_at(poses), machine.fields.margin_m)
     parts: list[np.ndarray] = [chains.reshape(-1, 2), beams.position_m[None]]
     parts += [np.array([machine.arm.base_m]), *(p for pose in bodies for p in pose)]
     everything = np.vstack(parts)
@@ -166,9 +166,9 @@ def machine_figure(
     lines = LineCollection(list(chains), colors="#4a78b0", linewidths=0.4, alpha=0.25, zorder=1)
     lines.set_gid("data-traces")
     ax.add_collection(lines)
-    _arm(ax, machine, cells.centres_deg[poses], machine.fields.margin_m, "data-arm")
+    _arm(ax, machine, cells.centres_at(poses), machine.fields.margin_m, "data-arm")
     for k, c in enumerate(poses):
-        tip = joint_positions_m(machine.arm, cells.centres_deg[c][None])[0, -1]
+        tip = joint_positions_m(machine.arm, cells.centres_at([c]))[0, -1]
         ax.annotate(
             str(k + 1), tip, xytext=(4, 4), textcoords="offset points", fontsize=8, zorder=7
         )
@@ -217,7 +217,7 @@ def centres_figure(
     """Paper eq. 2's centre of mass of the cells `shown` ((k,) indices), coloured by the
     field the lookup selects."""
     colours = field_colours(n_fields)
-    com = centre_of_mass_m(machine.arm, cells.centres_deg[shown])
+    com = centre_of_mass_m(machine.arm, cells.centres_at(shown))
     points = np.vstack([com, beams.position_m[None], [machine.arm.base_m]])
     fig = new_figure(WIDTH_IN, _height_in(_padded(points, 0.3), WIDTH_IN - 1.6, 0.5))
     ax = fig.add_subplot()
@@ -265,7 +265,7 @@ def fields_figure(
     for k in range(n):
         if len(extremes[k]):
             for pose in scene.arm_outlines_m(
-                machine, cells.centres_deg[extremes[k]], machine.fields.margin_m
+                machine, cells.centres_at(extremes[k]), machine.fields.margin_m
             ):
                 pts.extend(pose)
     limits = np.vstack(pts)
@@ -278,7 +278,7 @@ def fields_figure(
             _arm(
                 ax,
                 machine,
-                cells.centres_deg[extremes[k]],
+                cells.centres_at(extremes[k]),
                 machine.fields.margin_m,
                 f"data-arm-{k}",
             )

@@ -7,6 +7,8 @@ bytes: no timestamps, fixed figure widths, seeded subsamples, salted SVG ids.
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -14,7 +16,7 @@ import numpy as np
 from fieldc.emit import dumps, sha256
 from fieldc.errors import InputError
 from fieldc.machine import Machine
-from fieldc.report import captions, figures, scene, summary, tables
+from fieldc.report import captions, figures, parallel, scene, summary, tables
 from fieldc.report.html import Html, Section, code, esc, figure, page, paragraph
 from fieldc.report.svg import figure_svg, style
 
@@ -101,65 +103,84 @@ def _render(m, fields_doc, lookup_doc, certificate_doc, verify_doc, hashes, pair
         for k in range(n_fields)
     ]
     margin_m = float(fields_doc["margin_m"])
-    number = iter(range(1, 100))
+    sight = functools.cache(lambda: scene.tip_sight(m, cells, beams))  # extreme poses'
 
-    def fig(key: str, drawn, caption: Html, title: str) -> Html:
-        return figure(
-            next(number), f"figure-{key}", figure_svg(drawn, f"fig-{key}"), caption, title
-        )
+    def draw_machine() -> tuple[object, Html]:
+        # the middle of the box and the extreme poses over all cells
+        middle = np.ravel_multi_index(tuple(c // 2 for c in cells.counts), cells.counts)
+        everyone = scene.extreme_cells(m, cells, beams, np.arange(n_cells), sight())
+        poses = np.unique(np.append(everyone, middle))
+        traces = scene.spread_cells(n_cells, TRACES, SAMPLE_SEED)
+        drawn = figures.machine_figure(m, cells, beams, poses, traces)
+        return drawn, captions.machine(cells, poses, len(traces), margin_m)
 
-    # Fig. 1: the middle of the box and the extreme poses over all cells
-    middle = np.ravel_multi_index(tuple(c // 2 for c in cells.counts), cells.counts)
-    tips = scene.tool_tips_m(m, cells)  # once: every field's extremes come from it
-    everyone = scene.extreme_cells(m, cells, beams, np.arange(n_cells), tips)
-    poses = np.unique(np.append(everyone, middle))
-    traces = scene.spread_cells(n_cells, TRACES, SAMPLE_SEED)
-    machine_fig = fig(
-        "machine",
-        figures.machine_figure(m, cells, beams, poses, traces),
-        captions.machine(cells, poses, len(traces), margin_m),
-        "Machine and scanner",
-    )
-    shown = scene.spread_cells(n_cells, COM_POINTS, SAMPLE_SEED)
-    centres_fig = fig(
-        "centres",
-        figures.centres_figure(m, cells, beams, shown, n_fields),
-        captions.centres(cells, len(shown)),
-        "Cells coloured by field",
-    )
-    extremes = [
-        scene.extreme_cells(m, cells, beams, members[k], tips)
-        if len(members[k])
-        else np.array([], np.int64)
-        for k in range(n_fields)
-    ]
-    fields_fig = fig(
-        "fields",
-        figures.fields_figure(m, cells, beams, distances, extremes, titles),
-        captions.fields(margin_m),
-        "Fields with the extreme poses of their groups",
-    )
-    distances_fig = fig(
-        "distances",
-        figures.distances_figure(beams, distances, titles),
-        captions.distances(),
-        "Distances per beam",
-    )
-    lookup_fig = fig(
-        "lookup",
-        figures.lookup_figure(cells, pair, map_panels(cells, pair), n_fields),
-        captions.lookup(cells, pair),
-        "Lookup map",
-    )
+    def draw_centres() -> tuple[object, Html]:
+        shown = scene.spread_cells(n_cells, COM_POINTS, SAMPLE_SEED)
+        drawn = figures.centres_figure(m, cells, beams, shown, n_fields)
+        return drawn, captions.centres(cells, len(shown))
+
+    def draw_fields() -> tuple[object, Html]:
+        extremes = [
+            scene.extreme_cells(m, cells, beams, members[k], sight())
+            if len(members[k])
+            else np.array([], np.int64)
+            for k in range(n_fields)
+        ]
+        drawn = figures.fields_figure(m, cells, beams, distances, extremes, titles)
+        return drawn, captions.fields(margin_m)
+
+    def draw_distances() -> tuple[object, Html]:
+        return figures.distances_figure(beams, distances, titles), captions.distances()
+
+    def draw_lookup() -> tuple[object, Html]:
+        drawn = figures.lookup_figure(cells, pair, map_panels(cells, pair), n_fields)
+        return drawn, captions.lookup(cells, pair)
+
     cases = worst_per_field(verify_doc)
-    cex_fig = None
+
+    def draw_cex() -> tuple[object, Html]:
+        drawn = figures.counterexamples_figure(m, beams, distances, cases)
+        return drawn, captions.counterexamples(cells, cases, len(verify_doc["counterexamples"]))
+
+    # (key, title, what draws it and its caption, relative cost: panels and artists,
+    # and "sight" for the figures drawn from the extreme poses: one process computes it)
+    wanted = [
+        ("machine", "Machine and scanner", draw_machine, 1.5, "sight"),
+        ("centres", "Cells coloured by field", draw_centres, 0.7, ""),
+        ("fields", FIELDS_TITLE, draw_fields, 0.7 * n_fields, "sight"),
+        ("distances", "Distances per beam", draw_distances, 0.5 * n_fields, ""),
+        ("lookup", "Lookup map", draw_lookup, 1.5, ""),
+    ]
     if cases:
-        cex_fig = fig(
-            "counterexamples",
-            figures.counterexamples_figure(m, beams, distances, cases),
-            captions.counterexamples(cells, cases, len(verify_doc["counterexamples"])),
-            "Where the arm leaves its field",
+        wanted.append(
+            ("counterexamples", "Where the arm leaves its field", draw_cex, len(cases), "")
         )
+
+    def job(number: int, key: str, title: str, draw) -> Callable[[], str]:
+        def run() -> str:
+            with style():
+                drawn, caption = draw()
+                svg = figure_svg(drawn, f"fig-{key}")
+            return figure(number, f"figure-{key}", svg, caption, title).text
+
+        return run
+
+    drawn_figures = {
+        key: Html(text)
+        for (key, *_), text in zip(
+            wanted,
+            parallel.run_jobs(
+                [
+                    parallel.Job(weight, job(number, key, title, draw), together)
+                    for number, (key, title, draw, weight, together) in enumerate(wanted, 1)
+                ]
+            ),
+            strict=True,
+        )
+    }
+    machine_fig, centres_fig = drawn_figures["machine"], drawn_figures["centres"]
+    fields_fig, distances_fig = drawn_figures["fields"], drawn_figures["distances"]
+    lookup_fig, cex_fig = drawn_figures["lookup"], drawn_figures.get("counterexamples")
 
     fields_table = tables.fields_table(
         fields_doc, certificate_doc, lookup_doc, colours, (verify_doc or {}).get("min_slack_mm")
@@ -210,6 +231,7 @@ def _render(m, fields_doc, lookup_doc, certificate_doc, verify_doc, hashes, pair
     return page(f"fieldc report: {m.name}", subtitle, top, sections)
 
 
+FIELDS_TITLE = "Fields with the extreme poses of their groups"
 FIELDS_NOTE = (
     "Slack: how far a field's distance exceeds the bounded requirement of its cells plus "
     "the measurement error, on its tightest beam (build: from the certificate; verify: its "

@@ -8,6 +8,7 @@ pose from the machine (fieldc.kinematics). No matplotlib here; figures.py draws 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -82,18 +83,37 @@ class Cells:
     """The lookup's cells (C order, first joint slowest).
 
     names: joint names; edges_deg: per joint (cells + 1,) edges, the last exactly max
-    centres_deg: (n_cells, n_joints) float64, degrees
+    mids_deg: per joint (cells,) centres, degrees
     field_of_cell: (n_cells,) int64
     """
 
     names: tuple[str, ...]
     edges_deg: tuple[np.ndarray, ...]
-    centres_deg: np.ndarray
+    mids_deg: tuple[np.ndarray, ...]
     field_of_cell: np.ndarray
 
     @property
     def counts(self) -> tuple[int, ...]:
         return tuple(len(e) - 1 for e in self.edges_deg)
+
+    def centres_at(self, cells: np.ndarray | Sequence[int]) -> np.ndarray:
+        """The centres of the cells with flat indices `cells`, (k,) int -> (k, n_joints)
+        float64, degrees: row i is centres_deg[cells[i]], the same values."""
+        at = np.unravel_index(np.asarray(cells, dtype=np.int64), self.counts)
+        out = np.empty((len(at[0]), len(self.mids_deg)))
+        for j, mids in enumerate(self.mids_deg):
+            out[:, j] = mids[at[j]]
+        return out
+
+    @property
+    def centres_deg(self) -> np.ndarray:
+        """Every cell's centre, (n_cells, n_joints) float64, degrees (an ij mesh of mids;
+        the report itself takes only the cells it draws, by centres_at)."""
+        n = len(self.mids_deg)
+        centres = np.empty((*self.counts, n))
+        for j, mids in enumerate(self.mids_deg):
+            centres[..., j] = mids.reshape([-1 if i == j else 1 for i in range(n)])
+        return centres.reshape(-1, n)
 
 
 def cells_of(lookup_doc: dict) -> Cells:
@@ -104,12 +124,10 @@ def cells_of(lookup_doc: dict) -> Cells:
         e = float(j["min_deg"]) + float(j["step_deg"]) * np.arange(n + 1, dtype=np.float64)
         e[-1] = float(j["max_deg"])
         edges.append(e)
-    mids = [0.5 * (e[:-1] + e[1:]) for e in edges]
-    mesh = np.meshgrid(*mids, indexing="ij")
     return Cells(
         names=tuple(j["name"] for j in lookup_doc["joints"]),
         edges_deg=tuple(edges),
-        centres_deg=np.stack([m.ravel() for m in mesh], axis=1),
+        mids_deg=tuple(0.5 * (e[:-1] + e[1:]) for e in edges),
         field_of_cell=np.asarray(lookup_doc["field_of_cell"], dtype=np.int64),
     )
 
@@ -165,9 +183,35 @@ def relative_angle_deg(points_m: np.ndarray, beams: Beams) -> np.ndarray:
     return (a + 180.0) % 360.0 - 180.0
 
 
-def tool_tips_m(machine: Machine, cells: Cells) -> np.ndarray:
-    """The tool tip at every cell centre: (n_cells, 2) metres, plane frame."""
-    return joint_positions_m(machine.arm, cells.centres_deg)[:, -1]
+TIP_CHUNK = 8192  # cells per pass of tip_sight: its temporaries stay in the cache
+
+
+@dataclass(frozen=True)
+class TipSight:
+    """Every cell's tool tip (at the cell centre) as the scanner sees it.
+
+    angle_deg: (n_cells,) float64, relative_angle_deg of the tip, degrees
+    reach_m: (n_cells,) float64, the tip's distance from the scanner, metres
+    """
+
+    angle_deg: np.ndarray
+    reach_m: np.ndarray
+
+
+def tip_sight(machine: Machine, cells: Cells, beams: Beams) -> TipSight:
+    """TipSight of every cell, TIP_CHUNK cells at a time: each value is computed alone,
+    so it is the same bits as for any subset of the cells (extreme_cells without it),
+    and the (n_cells, n_joints + 1, 2) joint positions of a large grid are never held
+    at once (hundreds of MB of fresh memory, slow to touch)."""
+    n = len(cells.field_of_cell)
+    angle = np.empty(n)
+    reach = np.empty(n)
+    for start in range(0, n, TIP_CHUNK):
+        stop = min(start + TIP_CHUNK, n)
+        tips = joint_positions_m(machine.arm, cells.centres_at(np.arange(start, stop)))[:, -1]
+        angle[start:stop] = relative_angle_deg(tips, beams)
+        reach[start:stop] = np.hypot(*(tips - beams.position_m).T)
+    return TipSight(angle, reach)
 
 
 def extreme_cells(
@@ -175,18 +219,18 @@ def extreme_cells(
     cells: Cells,
     beams: Beams,
     members: np.ndarray,
-    tips_m: np.ndarray | None = None,
+    sight: TipSight | None = None,
 ) -> np.ndarray:
     """The extreme poses of a group of cells (indices `members`, (m,) int64): the cells
     whose tool tip is at the smallest and largest angle seen from the scanner, and
     nearest to and farthest from it. Returns up to 4 distinct cell indices, sorted.
-    tips_m: tool_tips_m of every cell, when the caller has it (the same values)."""
-    if tips_m is None:
-        tips = joint_positions_m(machine.arm, cells.centres_deg[members])[:, -1]
+    sight: tip_sight of every cell, when the caller has it (the same values)."""
+    if sight is None:
+        tips = joint_positions_m(machine.arm, cells.centres_at(members))[:, -1]
+        angle = relative_angle_deg(tips, beams)
+        reach = np.hypot(*(tips - beams.position_m).T)
     else:
-        tips = tips_m[members]
-    angle = relative_angle_deg(tips, beams)
-    reach = np.hypot(*(tips - beams.position_m).T)
+        angle, reach = sight.angle_deg[members], sight.reach_m[members]
     picks = [np.argmin(angle), np.argmax(angle), np.argmin(reach), np.argmax(reach)]
     return np.unique(members[np.array(picks)])
 

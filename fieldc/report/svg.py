@@ -15,6 +15,8 @@ import matplotlib
 
 matplotlib.use("Agg")
 
+import matplotlib.backends.backend_agg  # noqa: E402, F401 - rasterized artists, before any fork
+import matplotlib.backends.backend_svg  # noqa: E402, F401
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
@@ -41,6 +43,7 @@ _ID = re.compile(r'\bid="([^"]+)"')
 _METADATA = re.compile(r"\s*<metadata>.*?</metadata>", re.S)
 _PATH_DATA = re.compile(r'\b(d|x|y)="([^"]*)"')
 _FLOAT = re.compile(r"-?\d+\.\d+")
+_REFERENCE = re.compile(r'(\bid="|#)([^"\)#]*)(?=["\)])')  # an id or a reference to one
 DECIMALS = 2  # coordinates in points (1/72 inch): 0.01 pt is far below a pixel
 
 
@@ -62,14 +65,7 @@ def figure_svg(fig: Figure, prefix: str) -> str:
     text = buf.getvalue()
     text = _METADATA.sub("", text[text.index("<svg") :], count=1)
     text = _PATH_DATA.sub(_compact, text)
-    ids = set(_ID.findall(text))
-    if ids:
-        alternatives = "|".join(re.escape(i) for i in sorted(ids, key=len, reverse=True))
-        text = re.sub(
-            rf'(\bid="|#)({alternatives})(?=["\)])',
-            lambda m: f"{m.group(1)}{prefix}-{m.group(2)}",
-            text,
-        )
+    text = _prefix_ids(text, set(_ID.findall(text)), prefix)
     text = re.sub(
         r'<svg([^>]*?) width="[^"]*" height="[^"]*"',
         rf'<svg\1 class="figure" data-figure="{prefix}"',
@@ -77,6 +73,22 @@ def figure_svg(fig: Figure, prefix: str) -> str:
         count=1,
     )
     return text.strip() + "\n"
+
+
+def _prefix_ids(text: str, ids: set[str], prefix: str) -> str:
+    """Every id="X" and every reference #X (ended by a quote or a parenthesis) of an id X
+    of the figure, as prefix-X."""
+    if any(")" in i or "#" in i for i in ids):  # never from matplotlib; spelled out then
+        alternatives = "|".join(re.escape(i) for i in sorted(ids, key=len, reverse=True))
+        pattern = re.compile(rf'(\bid="|#)({alternatives})(?=["\)])')
+        return pattern.sub(lambda m: f"{m.group(1)}{prefix}-{m.group(2)}", text)
+
+    # X is all up to the next quote or parenthesis: one match per candidate, no need for
+    # an alternation of all ids (slow to compile: a figure has hundreds)
+    def rename(m: re.Match) -> str:
+        return f"{m.group(1)}{prefix}-{m.group(2)}" if m.group(2) in ids else m.group(0)
+
+    return _REFERENCE.sub(rename, text) if ids else text
 
 
 def _round(m: re.Match) -> str:

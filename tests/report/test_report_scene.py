@@ -210,3 +210,27 @@ def test_spread_cells():
     assert np.all(np.diff(a) > 0) and a[0] >= 0 and a[-1] < 100_000
     np.testing.assert_array_equal(a, scene.spread_cells(100_000, 500, seed=3))
     assert not np.array_equal(a, scene.spread_cells(100_000, 500, seed=4))
+
+
+def test_tip_sight_in_chunks_is_the_same_bits(builds, monkeypatch):
+    """The report's extreme poses from tip_sight are those of the tips of all cells at once
+    (and of any subset, as extreme_cells computes them without it), bit for bit."""
+    from fieldc.kinematics import joint_positions_m
+
+    machine, fields_doc, lookup_doc = _docs(builds["tiny3"])
+    cells = scene.cells_of(lookup_doc)
+    beams = scene.beams_of(fields_doc)
+    tips = joint_positions_m(machine.arm, cells.centres_deg)[:, -1]
+    angle = scene.relative_angle_deg(tips, beams)
+    reach = np.hypot(*(tips - beams.position_m).T)
+    for chunk in (1, 7, len(tips) - 1, len(tips) + 5):
+        monkeypatch.setattr(scene, "TIP_CHUNK", chunk)
+        sight = scene.tip_sight(machine, cells, beams)
+        assert sight.angle_deg.tobytes() == angle.tobytes()
+        assert sight.reach_m.tobytes() == reach.tobytes()
+    for k in range(int(cells.field_of_cell.max()) + 1):
+        members = np.flatnonzero(cells.field_of_cell == k)
+        np.testing.assert_array_equal(
+            scene.extreme_cells(machine, cells, beams, members, sight),
+            scene.extreme_cells(machine, cells, beams, members),
+        )
