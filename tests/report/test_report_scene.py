@@ -234,3 +234,19 @@ def test_tip_sight_in_chunks_is_the_same_bits(builds, monkeypatch):
             scene.extreme_cells(machine, cells, beams, members, sight),
             scene.extreme_cells(machine, cells, beams, members),
         )
+
+
+def test_centres_are_the_ij_mesh_of_the_mids():
+    joints = [
+        {"name": "a", "min_deg": -20.0, "max_deg": 70.0, "step_deg": 7.0, "cells": 13},
+        {"name": "b", "min_deg": -110.0, "max_deg": 10.0, "step_deg": 4.0, "cells": 30},
+        {"name": "c", "min_deg": 0.0, "max_deg": 1.0, "step_deg": 1.0, "cells": 1},
+        {"name": "d", "min_deg": -170.0, "max_deg": 20.0, "step_deg": 45.0, "cells": 5},
+    ]
+    cells = scene.cells_of({"joints": joints, "field_of_cell": [0] * (13 * 30 * 5)})
+    mesh = np.meshgrid(*cells.mids_deg, indexing="ij")
+    every = np.stack([m.ravel() for m in mesh], axis=1)
+    assert cells.centres_deg.tobytes() == every.tobytes()
+    some = np.array([0, 5, 1949, 777, 5])
+    assert cells.centres_at(some).tobytes() == every[some].tobytes()
+    assert cells.centres_at([1949])[0].tolist() == [67.0, 8.0, 0.5, 15.0]  # the last cell

@@ -7,7 +7,10 @@ import re
 import xml.etree.ElementTree as ET
 
 import numpy as np
+from hypothesis import example, given
+from hypothesis import strategies as st
 
+from fieldc.report import svg
 from fieldc.report.svg import figure_svg, new_figure, style
 
 
@@ -54,3 +57,40 @@ def test_scales_with_the_page_and_is_compact():
     numbers = re.findall(r'\bd="([^"]*)"', text)
     assert not any(re.search(r"\d\.\d{3,}", d) for d in numbers)
     assert not any("\n" in d for d in numbers)
+
+
+def _prefixed_by_alternation(text: str, ids: set[str], prefix: str) -> str:
+    """The ids prefixed the slow way: one regex alternating every id, longest first."""
+    if not ids:
+        return text
+    alternatives = "|".join(re.escape(i) for i in sorted(ids, key=len, reverse=True))
+    return re.sub(
+        rf'(\bid="|#)({alternatives})(?=["\)])', lambda m: f"{m.group(1)}{prefix}-{m.group(2)}", text
+    )
+
+
+_SVGISH = "ab1-_ #\"()=id url"
+
+
+@given(
+    st.text(alphabet=_SVGISH, max_size=60),
+    st.sets(st.text(alphabet='ab1-_ #)(="', min_size=1, max_size=4), max_size=5),
+)
+@example('<g id="a"><use href="#a1"/><path fill="#a"/></g>#ab)', {"a", "a1"})
+@example('id="a#b" #a#b" #b"', {"a#b", "b"})  # an id with "#": spelled out
+@example('fill="#x#a" #b#a)', {"a"})  # a reference right after a "#" that is none
+def test_ids_prefixed_as_the_alternation_does(text, ids):
+    ids = {i for i in ids if '"' not in i}  # an id="..." value never holds a quote
+    assert svg._prefix_ids(text, ids, "p") == _prefixed_by_alternation(text, ids, "p")
+
+
+def test_ids_of_a_real_figure_prefixed_as_the_alternation_does():
+    import io
+
+    buf = io.StringIO()
+    with style():
+        _figure().savefig(buf, format="svg", metadata={"Date": None})
+    text = buf.getvalue()
+    ids = set(re.findall(r'\bid="([^"]+)"', text))
+    assert len(ids) > 10
+    assert svg._prefix_ids(text, ids, "fig-q") == _prefixed_by_alternation(text, ids, "fig-q")
