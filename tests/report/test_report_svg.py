@@ -64,12 +64,11 @@ def _prefixed_by_alternation(text: str, ids: set[str], prefix: str) -> str:
     if not ids:
         return text
     alternatives = "|".join(re.escape(i) for i in sorted(ids, key=len, reverse=True))
-    return re.sub(
-        rf'(\bid="|#)({alternatives})(?=["\)])', lambda m: f"{m.group(1)}{prefix}-{m.group(2)}", text
-    )
+    pattern = rf'(\bid="|#)({alternatives})(?=["\)])'
+    return re.sub(pattern, lambda m: f"{m.group(1)}{prefix}-{m.group(2)}", text)
 
 
-_SVGISH = "ab1-_ #\"()=id url"
+_SVGISH = 'ab1-_ #"()=id url'
 
 
 @given(
