@@ -1,0 +1,68 @@
+"""The command line does not import matplotlib for every command; a build imports the
+report's drawing code in the background, and a failing import is raised by emit."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+THOR = Path(__file__).resolve().parents[2] / "machines" / "thor.yaml"
+
+
+def _run(code: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-c", textwrap.dedent(code)], capture_output=True, text=True, timeout=120
+    )
+
+
+def test_the_command_line_starts_without_matplotlib():
+    done = _run(
+        """
+        import sys
+        import fieldc.cli
+        import fieldc.report
+        assert "matplotlib" not in sys.modules, "fieldc.cli imports matplotlib"
+        assert callable(fieldc.report.render_report)  # the package's API, imported on use
+        assert "matplotlib" in sys.modules
+        """
+    )
+    assert done.returncode == 0, done.stderr
+
+
+def test_the_build_loads_the_report_in_the_background():
+    done = _run(
+        f"""
+        import sys
+        from fieldc.build import State, load
+        from fieldc.progress import QUIET
+        from fieldc.report import preload
+        load(State(machine_path={str(THOR)!r}, method="fieldc", out_dir=None), QUIET)
+        (thread,) = preload._started
+        assert thread.name == "fieldc-report-preload"
+        thread.join(60)
+        assert "fieldc.report.render" in sys.modules and "matplotlib" in sys.modules
+        preload.start()  # once per process
+        assert len(preload._started) == 1
+        """
+    )
+    assert done.returncode == 0, done.stderr
+
+
+def test_a_failing_preload_is_silent_and_the_import_raises_later():
+    done = _run(
+        """
+        import sys
+        from fieldc.report import preload
+        preload.MODULE = "fieldc.report.no_such_module"
+        preload.start()
+        preload._started[0].join(60)
+        try:
+            __import__(preload.MODULE)
+        except ModuleNotFoundError as exc:
+            print("raised:", exc.name)
+        """
+    )
+    assert done.returncode == 0 and done.stderr == "", done.stderr
+    assert done.stdout == "raised: fieldc.report.no_such_module\n"
