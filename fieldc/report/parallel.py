@@ -64,7 +64,8 @@ def shares(jobs: Sequence[Job], n: int) -> list[list[int]]:
 
 def run_jobs(jobs: Sequence[Job], workers: int | None = None) -> list[str]:
     """Every job's text, in the order of jobs; on up to `workers` cores (default: all
-    this process may use, at most MAX_WORKERS)."""
+    this process may use, at most MAX_WORKERS). Where a worker cannot be forked (no
+    memory, a process limit), this process runs its share too."""
     n = min(len(jobs), MAX_WORKERS, cores() if workers is None else workers)
     if n <= 1:
         return [job.run() for job in jobs]
@@ -72,21 +73,29 @@ def run_jobs(jobs: Sequence[Job], workers: int | None = None) -> list[str]:
     results: dict[int, str] = {}
     children: list[tuple[int, int]] = []  # (pid, read end of its pipe), not yet reaped
     try:
+        # Ctrl-C held back while forking: every worker is in `children` before this
+        # process can be interrupted (and then stops it); workers ignore it
+        mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
         gc.freeze()  # a worker's collections then leave the inherited objects' pages shared
         try:
             for share in others:
-                children.append(_fork([(i, jobs[i]) for i in share]))
+                child = _fork([(i, jobs[i]) for i in share], mask)
+                if child is None:
+                    own = own + share
+                else:
+                    children.append(child)
         finally:
             gc.unfreeze()
-        for i in own:
+            signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+        for i in sorted(own):
             results[i] = jobs[i].run()
         while children:
             pid, fd = children[0]
             data = _read_all(fd)
             os.close(fd)
-            _, status = os.waitpid(pid, 0)
+            code = _reap(pid)
             children.pop(0)
-            results.update(_result(pid, data, status))
+            results.update(_result(pid, data, code))
     finally:
         for pid, fd in children:  # only after an error here: stop and reap the rest
             os.close(fd)
@@ -94,20 +103,29 @@ def run_jobs(jobs: Sequence[Job], workers: int | None = None) -> list[str]:
                 os.kill(pid, signal.SIGKILL)
             except ProcessLookupError:
                 pass
-            os.waitpid(pid, 0)
+            _reap(pid)
     return [results[i] for i in range(len(jobs))]
 
 
-def _fork(share: list[tuple[int, Job]]) -> tuple[int, int]:
+def _fork(share: list[tuple[int, Job]], mask: set[signal.Signals]) -> tuple[int, int] | None:
+    """A worker running `share`: (its pid, the read end of its pipe); None when no
+    process can be forked now."""
     read, write = os.pipe()
-    with warnings.catch_warnings():
-        # Python 3.12+ warns about forking a process with threads (numba's pool, idle
-        # here): the worker only draws, with modules and fonts already loaded
-        warnings.simplefilter("ignore", DeprecationWarning)
-        pid = os.fork()
+    try:
+        with warnings.catch_warnings():
+            # Python 3.12+ warns about forking a process with threads (numba's pool,
+            # idle here): the worker only draws, from modules already imported
+            warnings.simplefilter("ignore", DeprecationWarning)
+            pid = os.fork()
+    except OSError:
+        os.close(read)
+        os.close(write)
+        return None
     if pid == 0:  # the worker: never returns into the caller's stack
         code = 1
         try:
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+            signal.pthread_sigmask(signal.SIG_SETMASK, mask)
             os.close(read)
             _send(write, _work(share))
             code = 0
@@ -117,6 +135,15 @@ def _fork(share: list[tuple[int, Job]]) -> tuple[int, int]:
     return pid, read
 
 
+def _reap(pid: int) -> int:
+    """Wait for worker pid; its exit code (0 when it was reaped elsewhere, as where
+    SIGCHLD is ignored: then its pipe alone tells)."""
+    try:
+        return os.waitstatus_to_exitcode(os.waitpid(pid, 0)[1])
+    except ChildProcessError:
+        return 0
+
+
 def _work(share: list[tuple[int, Job]]) -> bytes:
     try:
         return pickle.dumps(("ok", {i: job.run() for i, job in share}))
@@ -124,8 +151,10 @@ def _work(share: list[tuple[int, Job]]) -> bytes:
         text = traceback.format_exc()
         try:
             exc.add_note(f"raised in the report's figure worker (pid {os.getpid()}):\n{text}")
-            return pickle.dumps(("error", exc))
-        except Exception:  # noqa: BLE001 - an exception that does not pickle
+            data = pickle.dumps(("error", exc))
+            pickle.loads(data)  # what the parent will do: some exceptions do not round-trip
+            return data
+        except Exception:  # noqa: BLE001 - then the traceback as text
             return pickle.dumps(("error", RuntimeError(f"report figure worker failed:\n{text}")))
 
 
@@ -143,14 +172,13 @@ def _read_all(fd: int) -> bytes:
     return b"".join(chunks)
 
 
-def _result(pid: int, data: bytes, status: int) -> dict[int, str]:
+def _result(pid: int, data: bytes, code: int) -> dict[int, str]:
     """The texts worker pid sent; its error re-raised here."""
-    code = os.waitstatus_to_exitcode(status)
-    if not data or code != 0:
+    if code != 0 or not data:
         raise RuntimeError(
             f"the report's figure worker (pid {pid}) ended without its figures (exit status {code})"
         )
-    kind, value = pickle.loads(data)
+    kind, value = pickle.loads(data)  # _work sends only what it could read back
     if kind == "error":
         raise value
     return value

@@ -22,10 +22,11 @@ def forks(monkeypatch):
     pids: list[int] = []
     fork = parallel._fork
 
-    def recording(share):
-        pid, fd = fork(share)
-        pids.append(pid)
-        return pid, fd
+    def recording(share, mask):
+        child = fork(share, mask)
+        if child is not None:
+            pids.append(child[0])
+        return child
 
     monkeypatch.setattr(parallel, "_fork", recording)
     return pids
@@ -120,3 +121,39 @@ def test_one_core_or_several_same_page(builds, monkeypatch):
         pages[n] = render_report(builds["tiny3_paper"])
     assert b"figure-counterexamples" in pages[1]
     assert pages[1] == pages[2] == pages[4]
+
+
+def test_workers_ignore_ctrl_c(forks):
+    import signal
+
+    def handler() -> str:
+        return str(signal.getsignal(signal.SIGINT) == signal.SIG_IGN)
+
+    assert run_jobs([Job(3.0, lambda: "parent"), Job(1.0, handler)], 2) == ["parent", "True"]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # here: unchanged
+    assert signal.SIGINT not in signal.pthread_sigmask(signal.SIG_BLOCK, set())
+
+
+def test_no_fork_no_worker_same_texts(monkeypatch):
+    def refuses():
+        raise BlockingIOError(11, "Resource temporarily unavailable")
+
+    monkeypatch.setattr(os, "fork", refuses)
+    jobs = [_job(f"job {k}", weight=k + 1) for k in range(4)]
+    texts = run_jobs(jobs, 3)
+    assert texts == [f"job {k} from {os.getpid()}" for k in range(4)]
+
+
+def test_an_exception_that_does_not_round_trip(forks):
+    class Needs(Exception):  # importable by name, but its __init__ wants two arguments
+        def __init__(self, a, b):
+            super().__init__(f"{a}/{b}")
+
+    globals()["Needs"] = Needs
+    Needs.__qualname__ = "Needs"
+
+    def fails() -> str:
+        raise Needs(1, 2)
+
+    with pytest.raises(RuntimeError, match="1/2"):
+        run_jobs([Job(3.0, lambda: "ok"), Job(1.0, fails)], 2)
