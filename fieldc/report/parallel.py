@@ -107,7 +107,7 @@ def run_jobs(jobs: Sequence[Job], workers: int | None = None) -> list[str]:
     return [results[i] for i in range(len(jobs))]
 
 
-def _fork(share: list[tuple[int, Job]], mask: set[signal.Signals]) -> tuple[int, int] | None:
+def _fork(share: list[tuple[int, Job]], mask: set[int | signal.Signals]) -> tuple[int, int] | None:
     """A worker running `share`: (its pid, the read end of its pipe); None when no
     process can be forked now."""
     read, write = os.pipe()
