@@ -2,7 +2,9 @@
 
 render_report_from_docs draws from the documents in memory (the build calls it before
 its folder exists); render_report reads them from a folder first. Same documents, same
-bytes: no timestamps, fixed figure widths, seeded subsamples, salted SVG ids.
+bytes: no timestamps, fixed figure widths, seeded subsamples, salted SVG ids. The figures
+are drawn side by side on the machine's cores (parallel.py), each alone from the same
+data: the same bytes on one core or several.
 """
 
 from __future__ import annotations
