@@ -210,3 +210,43 @@ def test_spread_cells():
     assert np.all(np.diff(a) > 0) and a[0] >= 0 and a[-1] < 100_000
     np.testing.assert_array_equal(a, scene.spread_cells(100_000, 500, seed=3))
     assert not np.array_equal(a, scene.spread_cells(100_000, 500, seed=4))
+
+
+def test_tip_sight_in_chunks_is_the_same_bits(builds, monkeypatch):
+    """The report's extreme poses from tip_sight are those of the tips of all cells at once
+    (and of any subset, as extreme_cells computes them without it), bit for bit."""
+    from fieldc.kinematics import joint_positions_m
+
+    machine, fields_doc, lookup_doc = _docs(builds["tiny3"])
+    cells = scene.cells_of(lookup_doc)
+    beams = scene.beams_of(fields_doc)
+    tips = joint_positions_m(machine.arm, cells.centres_deg)[:, -1]
+    angle = scene.relative_angle_deg(tips, beams)
+    reach = np.hypot(*(tips - beams.position_m).T)
+    for chunk in (1, 7, len(tips) - 1, len(tips) + 5):
+        monkeypatch.setattr(scene, "TIP_CHUNK", chunk)
+        sight = scene.tip_sight(machine, cells, beams)
+        assert sight.angle_deg.tobytes() == angle.tobytes()
+        assert sight.reach_m.tobytes() == reach.tobytes()
+    for k in range(int(cells.field_of_cell.max()) + 1):
+        members = np.flatnonzero(cells.field_of_cell == k)
+        np.testing.assert_array_equal(
+            scene.extreme_cells(machine, cells, beams, members, sight),
+            scene.extreme_cells(machine, cells, beams, members),
+        )
+
+
+def test_centres_are_the_ij_mesh_of_the_mids():
+    joints = [
+        {"name": "a", "min_deg": -20.0, "max_deg": 70.0, "step_deg": 7.0, "cells": 13},
+        {"name": "b", "min_deg": -110.0, "max_deg": 10.0, "step_deg": 4.0, "cells": 30},
+        {"name": "c", "min_deg": 0.0, "max_deg": 1.0, "step_deg": 1.0, "cells": 1},
+        {"name": "d", "min_deg": -170.0, "max_deg": 20.0, "step_deg": 45.0, "cells": 5},
+    ]
+    cells = scene.cells_of({"joints": joints, "field_of_cell": [0] * (13 * 30 * 5)})
+    mesh = np.meshgrid(*cells.mids_deg, indexing="ij")
+    every = np.stack([m.ravel() for m in mesh], axis=1)
+    assert cells.centres_deg.tobytes() == every.tobytes()
+    some = np.array([0, 5, 1949, 777, 5])
+    assert cells.centres_at(some).tobytes() == every[some].tobytes()
+    assert cells.centres_at([1949])[0].tolist() == [67.0, 8.0, 0.5, 15.0]  # the last cell
