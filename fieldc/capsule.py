@@ -104,7 +104,9 @@ def setup(ax, ay, ra, bx, by, rb, px, py, tx):
                 pos += 1
             elif cr < 0.0:
                 neg += 1
-        if pos == 0 or neg == 0:
+        # (all four zero: a quadrilateral of no area, P on its line: the distances to
+        # its sides above decide)
+        if (pos == 0 or neg == 0) and pos + neg > 0:
             inside = True
     return tang, inside, max(0.0, dist)
 

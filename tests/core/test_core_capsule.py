@@ -40,6 +40,8 @@ def scanner_setups():
 @example((2.0, 0.0), 0.3, (4.0, 1.0), 0.1, ((0.0, 0.0), 170.0, False, (-45.0, 225.0, 0.5)))
 @example((1.0, 1.0), 0.5, (3.0, 1.0), 0.5, ((1.5, 1.0), -90.0, True, (-45.0, 225.0, 0.5)))
 @example((1.0, 0.0), 0.0, (-1.0, 0.0), 0.0, ((0.0, 1.0), 0.0, False, (-45.0, 225.0, 0.5)))
+# a zero-radius capsule pointing at the scanner: a quadrilateral of no area on P's line
+@example((0.0, 0.0), 0.0, (0.0, -1.0), 0.0, ((0.0, 1.0), 0.0, False, (-45.0, 225.0, 0.5)))
 def test_wedge_never_below_and_at_most_1mm_above_brute_force(a, ra, b, rb, setup):
     pos, rot, mirrored, (start, end, res) = setup
     beams = make_beams(pos, rot, mirrored, start, end, res, wedge=True)
