@@ -445,18 +445,32 @@ def test_sampled_columns_that_miss_a_beam_are_redone_over_every_vertex(small, mo
     sampled = profiles.reached_beams(m, kernel, counts)
     assert set(exact.tolist()) <= set(sampled.tolist())  # the margin covers it here
     want = refine_groups(m, small.centres_deg, 4, small.kernel)
+    # the beam that the slabs of the first joint reach last: missing it, the sampled pass
+    # fails only after some of its progress was reported
+    full = cell_profiles_mm(m, kernel, small.centres_deg, counts)
+    seen = (full.reshape(counts[0], -1, full.shape[1]) > 0).any(axis=1)  # (slab, beam)
+    late = int(np.argmax(np.where(seen.any(axis=0), seen.argmax(axis=0), -1)))
+    assert seen[:, late].argmax() >= 2
     calls = []
     real = profiles.reached_beams
 
     def short_sample(machine, kern, cnt, *, exact=False):
         calls.append(exact)
         got = real(machine, kern, cnt, exact=exact)
-        return got if exact else got[len(got) // 2 :]  # misses half the beams
+        return got if exact else np.setdiff1d(got, [late])
 
     monkeypatch.setattr(cluster, "reached_beams", short_sample)
-    got = refine_groups(m, small.centres_deg, 4, small.kernel)
+    shares, notes = [], []
+
+    def advance(n=1.0, note=""):
+        shares.append(n)
+        notes.append(note)
+
+    got = refine_groups(m, small.centres_deg, 4, small.kernel, None, advance)
     assert calls == [False, True]
     np.testing.assert_array_equal(got, want)
+    assert sum(1 for n in notes if n.startswith("corner")) > counts[0]  # some twice...
+    assert sum(shares) == pytest.approx(1.0)  # ...but the redo reports only what was left
 
 
 @settings(max_examples=60, deadline=None)

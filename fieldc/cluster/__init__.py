@@ -141,15 +141,21 @@ def refine_groups(
     com = centre_of_mass_m(machine.arm, centres_deg)
 
     # progress: half for the requirements, half for the levels of the search
-    def profiles(exact: bool):
+    reported = [0.0]  # of the requirements' half of the progress
+
+    def profiles(exact: bool, scale: float):
+        def step(share, note):
+            reported[0] += share * scale
+            advance(share * scale / 2, note)
+
         reached = reached_beams(machine, kernel, counts, exact=exact) if counts else None
-        return corner_profiles(machine, kernel, centres_deg, counts, finest, n_finest,
-                               lambda share, note: advance(share / 2, note), reached)  # fmt: skip
+        return corner_profiles(machine, kernel, centres_deg, counts, finest, n_finest, step,
+                               reached)  # fmt: skip
 
     try:
-        corners = profiles(exact=False)
-    except ColumnsMissed:  # the sampled columns missed a beam: all vertices, again
-        corners = profiles(exact=True)
+        corners = profiles(exact=False, scale=1.0)
+    except ColumnsMissed:  # the sampled columns missed a beam: all vertices, again, in
+        corners = profiles(exact=True, scale=1.0 - reported[0])  # what progress is left
     profiles_mm = _beams_in_use(corners.mm)
     del corners  # profiles_mm is its array, compacted: no other reference may remain
     k = max(1, min(count, n))

@@ -36,25 +36,6 @@ def _edges(arm: Arm) -> list[np.ndarray]:
     return [joint_edges_deg(j.min_deg, j.max_deg, j.step_deg) for j in arm.joints]
 
 
-def _to_mm(requirements_m: np.ndarray, error_m: float) -> np.ndarray:
-    """(n, n_beams) metres, NONE = -1 -> uint16 mm of requirement + error rounded up,
-    0 = nothing."""
-    cols = np.arange(requirements_m.shape[1], dtype=np.int64)
-    return _to_mm_nb(requirements_m, cols, float(error_m), MM_LIMIT)
-
-
-@nb.njit(cache=True, parallel=True, nogil=True)
-def _to_mm_nb(req, cols, error_m, limit):
-    """_to_mm of the columns cols of req: (n, len(cols)) uint16."""
-    out = np.zeros((req.shape[0], cols.shape[0]), dtype=np.uint16)
-    for c in nb.prange(req.shape[0]):
-        for j in range(cols.shape[0]):
-            r = np.float64(req[c, cols[j]])
-            if r > -1.0:
-                out[c, j] = min(math.ceil((r + error_m) * 1000.0), limit)
-    return out
-
-
 def cell_profiles_mm(
     machine,
     kernel,
@@ -185,14 +166,11 @@ def _box_corners(vshape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
     return first, offsets
 
 
-def _box_max(prev, nxt, first, offsets, rows) -> None:
-    """rows (n_boxes, n_beams) = each box's maximum over its corners, from the two vertex
-    planes prev, nxt (n_vert, n_beams) bounding it along the first joint."""
-    _box_max_nb(prev, nxt, first, offsets, rows)
-
-
 @nb.njit(cache=True, parallel=True, nogil=True)
-def _box_max_nb(prev, nxt, first, offsets, rows):
+def _box_max(prev, nxt, first, offsets, rows):
+    """rows (n_boxes, n_beams) = each box's maximum over its corners (first, offsets:
+    _box_corners), from the two vertex planes prev, nxt (n_vert, n_beams) bounding it
+    along the first joint; boxes in parallel."""
     for r in nb.prange(rows.shape[0]):
         d = rows[r]
         v0 = first[r]
@@ -203,19 +181,6 @@ def _box_max_nb(prev, nxt, first, offsets, rows):
             x, y = prev[v0 + offsets[o]], nxt[v0 + offsets[o]]
             for q in range(d.shape[0]):
                 d[q] = max(d[q], x[q], y[q])
-
-
-@nb.njit(cache=True)
-def _reaches_outside(req, cols):
-    """Whether some pose of req (n, n_beams) reaches a beam not in cols (ascending)."""
-    keep = np.zeros(req.shape[1], dtype=np.bool_)
-    for c in cols:
-        keep[c] = True
-    for k in range(req.shape[0]):
-        for i in range(req.shape[1]):
-            if not keep[i] and req[k, i] > -1.0:
-                return True
-    return False
 
 
 @nb.njit(cache=True)
@@ -280,20 +245,17 @@ def reached_beams(machine, kernel, counts, *, exact: bool = False) -> np.ndarray
     certain to be a superset, so corner_profiles checks every pose against it and the
     caller redoes both exactly when one reaches outside (ColumnsMissed)."""
     edges = _edges(machine.arm)
-    if not exact:
-        edges = [np.unique(np.append(e[::REACH_STRIDE], e[-1])) for e in edges]
-    rest = np.meshgrid(*edges[1:], indexing="ij") if exact and len(edges) > 1 else []
-    rest_v = np.stack([m.ravel() for m in rest], axis=1) if rest else np.zeros((1, 0))
     reached = np.zeros(kernel.beams.n, dtype=np.bool_)
-    if not exact:
-        mesh = np.meshgrid(*edges, indexing="ij")
-        reached[kernel.reached_beams(np.stack([m.ravel() for m in mesh], axis=1))] = True
-    for a0 in edges[0] if exact else ():
-        poses = np.hstack([np.full((len(rest_v), 1), a0), rest_v])
-        reached[kernel.reached_beams(poses)] = True
-    if not exact:
-        hit = np.flatnonzero(reached)
-        for d in range(1, REACH_MARGIN + 1):
-            reached[np.clip(hit - d, 0, None)] = True
-            reached[np.clip(hit + d, None, len(reached) - 1)] = True
+    if exact:  # one vertex plane of the first joint at a time
+        rest = np.meshgrid(*edges[1:], indexing="ij") if len(edges) > 1 else []
+        rest_v = np.stack([m.ravel() for m in rest], axis=1) if rest else np.zeros((1, 0))
+        for a0 in edges[0]:
+            poses = np.hstack([np.full((len(rest_v), 1), a0), rest_v])
+            reached[kernel.reached_beams(poses)] = True
+        return np.flatnonzero(reached)
+    sample = [np.unique(np.append(e[::REACH_STRIDE], e[-1])) for e in edges]
+    mesh = np.meshgrid(*sample, indexing="ij")
+    hit = kernel.reached_beams(np.stack([m.ravel() for m in mesh], axis=1))
+    for d in range(-REACH_MARGIN, REACH_MARGIN + 1):
+        reached[np.clip(hit + d, 0, len(reached) - 1)] = True
     return np.flatnonzero(reached)
