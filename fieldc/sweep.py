@@ -88,7 +88,8 @@ def zonotope_hull(ax, ay, bx, by, na, nb_, m, jx, jy, h, lengths, sc, hx, hy):
 @nb.njit(cache=True, inline="always")
 def hull_ray_far(px, py, ux, uy, hx, hy, nh, r) -> float:
     """Far intersection distance of the ray P + t u (t >= 0) with the hull dilated by r
-    (disks at the vertices, edges offset outwards); -1 if it misses."""
+    (disks at the vertices, edges offset outwards); -1 if it misses. The definition:
+    hull_beams_into takes the same values from _hull_table (tested bit for bit)."""
     best = NONE
     for k in range(nh):
         best = max(best, disk_far(px, py, ux, uy, hx[k], hy[k], r))

@@ -141,3 +141,26 @@ def test_hull_kernel_never_below_and_at_most_1mm_above_brute_force(pts, r, pos, 
     seen = brute > -1
     assert np.all(got[seen] >= brute[seen] - 1e-9)
     assert np.all(got[seen] <= brute[seen] + 1e-3)
+
+
+@settings(max_examples=80, deadline=None)
+@given(
+    st.lists(st.tuples(st.floats(-3, 3), st.floats(-3, 3)), min_size=1, max_size=16),
+    st.floats(0.0, 0.5),
+    st.tuples(st.floats(-4, 4), st.floats(-4, 4)),
+    st.lists(st.floats(-np.pi, np.pi), min_size=1, max_size=12),
+)
+@example([(0.0, 0.0), (0.0, 0.0), (1.0, 0.0)], 0.0, (2.0, 0.0), [np.pi])  # a repeated vertex
+def test_hull_table_gives_hull_ray_far_bit_for_bit(points, r, p, angles):
+    """hull_beams_into's per-hull table (computed once, not per ray) against
+    hull_ray_far, the per-ray definition it replaced: the same bits on every ray."""
+    pts = np.array(points, dtype=np.float64)
+    hx, hy = np.empty(2 * len(pts) + 2), np.empty(2 * len(pts) + 2)
+    nh = sweep._chain(pts[:, 0].copy(), pts[:, 1].copy(), len(pts), hx, hy)
+    tab = np.empty((8, max(nh, 1)))
+    sweep._hull_table(p[0], p[1], hx, hy, nh, r, tab)
+    for a in angles:
+        ux, uy = np.cos(a), np.sin(a)
+        want = sweep.hull_ray_far(p[0], p[1], ux, uy, hx, hy, nh, r)
+        got = sweep._hull_ray_far_table(ux, uy, nh, tab)
+        assert np.float64(got).tobytes() == np.float64(want).tobytes()
