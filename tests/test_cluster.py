@@ -142,6 +142,77 @@ def test_local_search_ends_where_no_single_move_helps(inst):
         assert brute_objective(prof, weights, moved) >= best * (1 - 1e-9), (c, b)
 
 
+@settings(max_examples=60, deadline=None)
+@given(instances(max_items=60), st.sampled_from([129, 136, 512]))
+def test_local_search_is_the_same_with_or_without_value_counts(inst, window):
+    # the value counts only spare recounts from the members: every decision, and so the
+    # groups and J after every step, must be bit for bit the same as recounting always;
+    # narrow windows make them fall back to the members and drop counts often
+    prof, weights, start, k = inst
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(cluster.search, "COUNT_WINDOW", 0)
+        plain = local_search(prof, weights, start, k)
+        mp.setattr(cluster.search, "COUNT_WINDOW", window)
+        counted = local_search(prof, weights, start, k)
+    assert np.array_equal(plain[0], counted[0])
+    assert np.array_equal(plain[1], counted[1])
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.sampled_from([129, 131, 160, 512]))
+def test_a_recount_from_value_counts_is_a_recount_from_the_members(seed, window):
+    # random moves, counted as the search counts them; whenever an item that held a
+    # group's maximum alone leaves, _recount must give what _rescan gives
+    search = cluster.search
+    rng = np.random.default_rng(seed)
+    n, beams, k = int(rng.integers(5, 60)), int(rng.integers(1, 6)), int(rng.integers(2, 5))
+    prof = rng.choice(rng.integers(0, 400, size=8), size=(n, beams)).astype(np.uint16)
+    g = rng.integers(0, k, n).astype(np.int64)
+    shape = (k, beams)
+    m1, n1, m2 = (np.zeros(shape, dtype=np.int64) for _ in range(3))
+    search._stats(prof, g, k, m1, n1, m2, 1)
+    tally = np.zeros((k, beams, window), dtype=np.int32)
+    base = np.zeros(shape, dtype=np.int64)
+    valid = np.zeros(shape, dtype=bool)
+    if rng.integers(2):
+        search._tally_all(prof, g, m1, tally, base, valid, 2)
+    for _ in range(3 * n):
+        c, b = int(rng.integers(n)), int(rng.integers(k))
+        a = int(g[c])
+        if a == b:
+            continue
+        held = [i for i in range(beams) if prof[c, i] == m1[a, i] and n1[a, i] == 1]
+        g[c] = b
+        search._count(prof[c], a, -1, tally, base, valid)
+        search._count(prof[c], b, 1, tally, base, valid)
+        search._stats(prof, g, k, m1, n1, m2, 1)  # the reference, from scratch
+        for i in held:
+            got = [x.copy() for x in (m1, n1, m2)]
+            search._recount(prof, g, a, i, np.int64(prof[c, i]), *got, tally, base, valid)
+            want = [x.copy() for x in (m1, n1, m2)]
+            search._rescan(prof, g, a, i, *want)
+            assert [x[a, i] for x in got] == [x[a, i] for x in want]
+
+
+def test_value_counts_on_a_larger_search():
+    rng = np.random.default_rng(7)
+    n, beams, k = 4000, 24, 6
+    smooth = np.cumsum(rng.integers(-40, 41, size=(n, beams)), axis=0)
+    prof = np.clip(smooth - smooth.min() + rng.integers(0, 30, size=(n, beams)), 0, 65535)
+    prof = prof.astype(np.uint16)
+    weights = rng.uniform(0.5, 2.0, n)
+    start = rng.integers(0, k, n)
+    start[:k] = np.arange(k)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(cluster.search, "COUNT_WINDOW", 0)
+        plain = local_search(prof, weights, start, k)
+        for window in (130, 512):
+            mp.setattr(cluster.search, "COUNT_WINDOW", window)
+            counted = local_search(prof, weights, start, k)
+            assert np.array_equal(plain[0], counted[0]), window
+            assert np.array_equal(plain[1], counted[1]), window
+
+
 def test_shaves_find_what_single_moves_cannot():
     # group 0 holds two far items (beam 0) that only pay to move together: moving one
     # leaves the other holding group 0's field; group 1 already covers both.

@@ -15,6 +15,9 @@ SHAVE_MAX_ITEMS = 65536  # levels with more items get FINE_SWEEPS and FINE_SHAVE
 FINE_SHAVE_ROUNDS = 3
 FINE_SWEEPS = 2  # sweeps at most over levels with more items (each costs n * beams)
 SHAVE_STOP_GAIN = 5e-4  # shaving ends when a round gains less than this fraction of J
+COUNT_WINDOW = 512  # mm of values counted per group and beam once it was recounted (_recount)
+COUNT_HEADROOM = 128  # mm of that window above the maximum then
+COUNT_BUDGET_BYTES = 64 << 20  # the counts' memory at most (a narrower window beyond)
 
 
 def objective(profiles_mm: np.ndarray, weights: np.ndarray, group: np.ndarray, k: int) -> float:
@@ -50,22 +53,36 @@ def local_search(
     if shave_rounds is None:
         shave_rounds = FINE_SHAVE_ROUNDS if big else SHAVE_ROUNDS
     sweeps = FINE_SWEEPS if big else MAX_SWEEPS
-    hist = list(_search(prof, w, g, k, sweeps, STOP_GAIN, threads))
+    tallies = _tallies(k, prof.shape[1])
+    tally, base, valid = tallies
+    hist = list(_search(prof, w, g, k, sweeps, STOP_GAIN, threads, tally, base, valid, True))
     for _ in range(shave_rounds):
         before = hist[-1]
-        total = _shave_round(prof, w, g, k, threads, before)
+        total = _shave_round(prof, w, g, k, threads, before, tallies)
         if total >= before:
             break
         hist.append(total)
-        hist.extend(_search(prof, w, g, k, 1 if big else MAX_SWEEPS, STOP_GAIN, threads)[1:])
+        sweeps = 1 if big else MAX_SWEEPS
+        more = _search(prof, w, g, k, sweeps, STOP_GAIN, threads, tally, base, valid, False)
+        hist.extend(more[1:])
         if before - hist[-1] < SHAVE_STOP_GAIN * before:
             break
     return g, np.array(hist)
 
 
-def _shave_round(prof, w, g, k, threads, total: float) -> float:
+def _tallies(k: int, n_beams: int):
+    """The value counts of _recount (tally, base, valid), empty when COUNT_WINDOW is 0;
+    the window shrinks to keep them within COUNT_BUDGET_BYTES."""
+    window = min(COUNT_WINDOW, COUNT_BUDGET_BYTES // max(1, 4 * k * n_beams))
+    rows = k if window > COUNT_HEADROOM else 0
+    tally = np.zeros((rows, n_beams, window if rows else 0), dtype=np.int32)
+    return tally, np.zeros((rows, n_beams), dtype=np.int64), np.zeros((rows, n_beams), dtype=bool)
+
+
+def _shave_round(prof, w, g, k, threads, total: float, tallies) -> float:
     """Try the best shave of every group (most promising first), keeping each that lowers
-    J exactly; g is updated in place. Returns J afterwards."""
+    J exactly; g and the value counts (tallies) are updated in place. Returns J
+    afterwards."""
     if len(g) < 2 or prof.shape[1] == 0:
         return total
     vals, items, lens = _top_lists(prof, g, k, SHAVE_DEPTH, threads)
@@ -84,6 +101,7 @@ def _shave_round(prof, w, g, k, threads, total: float) -> float:
         new_total = _force_moves(prof, w, g, k, movers, m1, wsum)
         if new_total < total - bar:
             total = new_total
+            _count_moves(prof, movers, backup[0], g, *tallies)
         else:
             g[movers], m1[:], wsum[:] = backup
     return total
@@ -163,6 +181,67 @@ def _rescan(prof, g, a, i, m1, n1, m2):
     for c in range(prof.shape[0]):
         if g[c] == a:
             _insert_row(prof[c], i, i + 1, r1, rn, r2)
+
+
+# ---- value counts: a recount of a group's beam from a histogram near its maximum ----
+# When group a's beam i is recounted from its members, the members' values in a window
+# [base, base + COUNT_WINDOW) around the old maximum are counted too (tally[a, i]); every
+# later move in or out of a counts there (a value arriving above the window drops the
+# counts). The counts are exact, so a later recount needs the members only when the
+# window holds no value below the new maximum (and does not reach down to 0).
+
+
+@nb.njit(cache=True)
+def _recount(prof, g, a, i, old, m1, n1, m2, tally, base, valid):
+    """m1, n1, m2 of group a on beam i (as _rescan gives them) after its only item of value
+    old left: from the counts when they decide them, else from the members."""
+    h = tally[a, i]
+    if valid[a, i]:
+        lo = base[a, i]
+        x1 = np.int64(-1)
+        xn = np.int64(0)
+        x2 = np.int64(-1)
+        for d in range(min(old - lo, h.shape[0] - 1), -1, -1):
+            if h[d] <= 0:
+                continue
+            if x1 < 0:
+                x1 = lo + d
+                xn = h[d]
+            else:
+                x2 = lo + d
+                break
+        if x1 >= 0 and (x2 >= 0 or lo == 0):
+            m1[a, i] = x1
+            n1[a, i] = xn
+            m2[a, i] = max(x2, np.int64(0))
+            return
+    # from the members (_rescan), counting their values in a new window on the way
+    lo = max(np.int64(0), old - (h.shape[0] - COUNT_HEADROOM))
+    h[:] = 0
+    m1[a, i] = 0
+    n1[a, i] = 0
+    m2[a, i] = 0
+    r1, rn, r2 = m1[a], n1[a], m2[a]
+    for c in range(prof.shape[0]):
+        if g[c] == a:
+            _insert_row(prof[c], i, i + 1, r1, rn, r2)
+            d = np.int64(prof[c, i]) - lo
+            if d >= 0:
+                h[d] += 1  # every member is at most old < lo + window
+    base[a, i] = lo
+    valid[a, i] = True
+
+
+@nb.njit(cache=True, inline="always")
+def _count(p, b, step, tally, base, valid):
+    """Count the values p of an item moving into (step 1) or out of (-1) group b."""
+    for i in range(p.shape[0]):
+        if valid[b, i]:
+            d = np.int64(p[i]) - base[b, i]
+            if d >= tally.shape[2]:
+                valid[b, i] = False  # above the window: the counts no longer decide
+            elif d >= 0:
+                tally[b, i, d] += step
 
 
 @nb.njit(cache=True, inline="always")
@@ -245,9 +324,13 @@ def _area_of(m1, a, area):
 
 
 @nb.njit(cache=True, nogil=True)
-def _search(prof, w, g, k, max_sweeps, stop_gain, chunks):
-    """The local search (see local_search); g is updated in place. Returns J per sweep."""
+def _search(prof, w, g, k, max_sweeps, stop_gain, chunks, tally, base, valid, fresh):
+    """The local search (see local_search); g is updated in place. Returns J per sweep.
+    tally, base, valid: the value counts that spare most recounts (_recount), kept up to
+    date (empty: recount from the members every time, the same result, slower); fresh:
+    count them anew first."""
     n, nb_ = prof.shape
+    counted = tally.shape[0] > 0
     m1 = np.zeros((k, nb_), dtype=np.int64)
     n1 = np.zeros((k, nb_), dtype=np.int64)
     m2 = np.zeros((k, nb_), dtype=np.int64)
@@ -258,6 +341,8 @@ def _search(prof, w, g, k, max_sweeps, stop_gain, chunks):
         count[g[c]] += 1
     area = np.zeros(k)
     _stats(prof, g, k, m1, n1, m2, chunks)
+    if counted and fresh:
+        _tally_all(prof, g, m1, tally, base, valid, chunks)
     total = _areas(m1, wsum, area)
     hist = [total]
     target = np.empty(n, dtype=np.int64)
@@ -277,15 +362,22 @@ def _search(prof, w, g, k, max_sweeps, stop_gain, chunks):
             g[c] = b
             p = prof[c]
             ra1, ran = m1[a], n1[a]
+            if counted:
+                _count(p, a, -1, tally, base, valid)
             for i in range(nb_):
-                # out of a: the maximum is exact (rescanned when c held it alone); the
+                # out of a: the maximum is exact (recounted when c held it alone); the
                 # second maximum may stay too high until the next sweep's recount
-                if np.int64(p[i]) == ra1[i]:
+                v = np.int64(p[i])
+                if v == ra1[i]:
                     if ran[i] > 1:
                         ran[i] -= 1
+                    elif counted:
+                        _recount(prof, g, a, i, v, m1, n1, m2, tally, base, valid)
                     else:
                         _rescan(prof, g, a, i, m1, n1, m2)
             _insert_row(p, 0, nb_, m1[b], n1[b], m2[b])
+            if counted:
+                _count(p, b, 1, tally, base, valid)
             wsum[a] -= w[c]
             wsum[b] += w[c]
             count[a] -= 1
@@ -301,6 +393,40 @@ def _search(prof, w, g, k, max_sweeps, stop_gain, chunks):
         if moved == 0 or gain < stop_gain * total:
             break
     return np.array(hist)
+
+
+@nb.njit(cache=True, parallel=True, nogil=True)
+def _tally_all(prof, g, m1, tally, base, valid, chunks):
+    """Count every group's values on every beam in a window below its maximum m1 (beams
+    in parallel chunks)."""
+    n, nb_ = prof.shape
+    k, window = tally.shape[0], tally.shape[2]
+    for a in range(k):
+        for i in range(nb_):
+            base[a, i] = max(np.int64(0), m1[a, i] - (window - COUNT_HEADROOM))
+            valid[a, i] = True
+    tally[:] = 0
+    chunks = max(1, min(nb_, chunks))
+    for t in nb.prange(chunks):
+        lo, hi = t * nb_ // chunks, (t + 1) * nb_ // chunks
+        for c in range(n):
+            a = g[c]
+            ta, ba, p = tally[a], base[a], prof[c]
+            for i in range(lo, hi):
+                d = np.int64(p[i]) - ba[i]
+                if d >= 0:
+                    ta[i, d] += 1
+
+
+@nb.njit(cache=True)
+def _count_moves(prof, movers, before, g, tally, base, valid):
+    """Count the moves of the items movers from their groups before to g."""
+    if tally.shape[0] == 0:
+        return
+    for r in range(movers.shape[0]):
+        c = movers[r]
+        _count(prof[c], before[r], -1, tally, base, valid)
+        _count(prof[c], g[c], 1, tally, base, valid)
 
 
 # ---- shave moves: a group's field shrinks on one beam when its top cells all leave ----
