@@ -63,9 +63,9 @@ def load(state: State, progress: Progress) -> State:
 
     machine = load_machine(state.machine_path)
     data = Path(state.machine_path).read_bytes()
-    from fieldc.report.preload import start as preload_report
+    from fieldc.preload import start as preload
 
-    preload_report()  # emit's matplotlib, imported while the numeric stages run
+    preload()  # k-means and emit's matplotlib, imported while the numeric stages run
     return dataclasses.replace(state, machine=machine, source_bytes=data)
 
 

@@ -1,5 +1,6 @@
-"""The command line does not import matplotlib for every command; a build imports the
-report's drawing code in the background, and a failing import is raised by emit."""
+"""The command line does not import matplotlib for every command; a build imports
+k-means and the report's drawing code in the background, and a failing import is raised
+by the stage that needs the module."""
 
 from __future__ import annotations
 
@@ -37,12 +38,14 @@ def test_the_build_loads_the_report_in_the_background():
         import sys
         from fieldc.build import State, load
         from fieldc.progress import QUIET
-        from fieldc.report import preload
+        from fieldc import preload
+        assert "sklearn" not in sys.modules and "matplotlib" not in sys.modules
         load(State(machine_path={str(THOR)!r}, method="fieldc", out_dir=None), QUIET)
         (thread,) = preload._started
-        assert thread.name == "fieldc-report-preload"
+        assert thread.name == "fieldc-preload"
         thread.join(60)
         assert "fieldc.report.render" in sys.modules and "matplotlib" in sys.modules
+        assert "sklearn.cluster" in sys.modules
         preload.start()  # once per process
         assert len(preload._started) == 1
         """
@@ -54,12 +57,13 @@ def test_a_failing_preload_is_silent_and_the_import_raises_later():
     done = _run(
         """
         import sys
-        from fieldc.report import preload
-        preload.MODULE = "fieldc.report.no_such_module"
+        from fieldc import preload
+        preload.MODULES = ("fieldc.report.no_such_module", "fieldc.report.render")
         preload.start()
         preload._started[0].join(60)
+        assert "fieldc.report.render" in sys.modules  # the next module still loads
         try:
-            __import__(preload.MODULE)
+            __import__(preload.MODULES[0])
         except ModuleNotFoundError as exc:
             print("raised:", exc.name)
         """
