@@ -194,6 +194,36 @@ def test_a_recount_from_value_counts_is_a_recount_from_the_members(seed, window)
             assert [x[a, i] for x in got] == [x[a, i] for x in want]
 
 
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(1, 12))
+def test_top_lists_from_a_floor_are_the_top_lists(seed, depth):
+    # a floor below which no member ranks (from the value counts, or the exact one from a
+    # sort) must not change the lists: the same values, items and ties
+    search = cluster.search
+    rng = np.random.default_rng(seed)
+    n, beams, k = int(rng.integers(2, 80)), int(rng.integers(1, 7)), int(rng.integers(1, 4))
+    prof = rng.choice(rng.integers(0, 300, size=6), size=(n, beams)).astype(np.uint16)
+    g = rng.integers(0, k, n).astype(np.int64)
+    exact = np.zeros((k, beams), dtype=np.int64)
+    for a in range(k):
+        for i in range(beams):
+            v = np.sort(prof[g == a, i])[::-1]
+            exact[a, i] = v[depth - 1] if len(v) >= depth else 0
+    m1, n1, m2 = (np.zeros((k, beams), dtype=np.int64) for _ in range(3))
+    search._stats(prof, g, k, m1, n1, m2, 1)
+    tally = np.zeros((k, beams, 130), dtype=np.int32)
+    base = np.zeros((k, beams), dtype=np.int64)
+    valid = np.zeros((k, beams), dtype=bool)
+    search._tally_all(prof, g, m1, tally, base, valid, 2)
+    counted = search._list_floors(k, beams, depth, tally, base, valid)
+    assert (counted <= exact).all()  # never above the exact floor
+    want = search._top_lists(prof, g, k, depth, 2, np.zeros((k, beams), dtype=np.int64))
+    for floor in (counted, exact):
+        got = search._top_lists(prof, g, k, depth, 2, floor)
+        for x, y in zip(got, want, strict=True):
+            assert np.array_equal(x, y)
+
+
 def test_value_counts_on_a_larger_search():
     rng = np.random.default_rng(7)
     n, beams, k = 4000, 24, 6

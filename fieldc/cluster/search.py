@@ -85,7 +85,8 @@ def _shave_round(prof, w, g, k, threads, total: float, tallies) -> float:
     afterwards."""
     if len(g) < 2 or prof.shape[1] == 0:
         return total
-    vals, items, lens = _top_lists(prof, g, k, SHAVE_DEPTH, threads)
+    floor = _list_floors(k, prof.shape[1], SHAVE_DEPTH, *tallies)
+    vals, items, lens = _top_lists(prof, g, k, SHAVE_DEPTH, threads, floor)
     m1 = np.ascontiguousarray(np.maximum(vals[:, :, 0], 0))
     wsum = np.bincount(g, weights=w, minlength=k)
     area = (m1.astype(np.float64) ** 2).sum(axis=1)
@@ -433,22 +434,32 @@ def _count_moves(prof, movers, before, g, tally, base, valid):
 
 
 @nb.njit(cache=True, parallel=True, nogil=True)
-def _top_lists(prof, g, k, depth, chunks):
+def _top_lists(prof, g, k, depth, chunks, floor):
     """Per group and beam the `depth` largest values and their items, largest first (ties:
-    lower item first): vals, items (k, n_beams, depth) int64; lens (k, n_beams)."""
+    lower item first): vals, items (k, n_beams, depth) int64; lens (k, n_beams).
+    floor (k, n_beams): a value below which no item of the group ranks among them (0 if
+    unknown); rows with no value that can enter are passed over with one vector test."""
     n, nb_ = prof.shape
     vals = np.full((k, nb_, depth), -1, dtype=np.int64)
     items = np.full((k, nb_, depth), -1, dtype=np.int64)
     lens = np.zeros((k, nb_), dtype=np.int64)
+    low = floor - 1  # an item enters only above this (and above the last of a full list)
     chunks = max(1, min(nb_, chunks))
     for t in nb.prange(chunks):
+        lo, hi = t * nb_ // chunks, (t + 1) * nb_ // chunks
         for c in range(n):
             a = g[c]
-            for i in range(t * nb_ // chunks, (t + 1) * nb_ // chunks):
-                v = np.int64(prof[c, i])
-                ln = lens[a, i]
-                if ln == depth and v <= vals[a, i, depth - 1]:
+            p, la = prof[c], low[a]
+            enter = False
+            for i in range(lo, hi):
+                enter |= np.int64(p[i]) > la[i]
+            if not enter:
+                continue
+            for i in range(lo, hi):
+                v = np.int64(p[i])
+                if v <= la[i]:
                     continue
+                ln = lens[a, i]
                 r = min(ln, depth - 1)
                 while r > 0 and vals[a, i, r - 1] < v:
                     vals[a, i, r] = vals[a, i, r - 1]
@@ -458,7 +469,27 @@ def _top_lists(prof, g, k, depth, chunks):
                 items[a, i, r] = c
                 if ln < depth:
                     lens[a, i] = ln + 1
+                if lens[a, i] == depth:
+                    la[i] = max(la[i], vals[a, i, depth - 1])
     return vals, items, lens
+
+
+@nb.njit(cache=True)
+def _list_floors(k, n_beams, depth, tally, base, valid):
+    """Per group and beam the largest value with at least `depth` members at or above it,
+    from the value counts (0 where they do not show it): (k, n_beams) int64."""
+    floor = np.zeros((k, n_beams), dtype=np.int64)
+    for a in range(tally.shape[0]):
+        for i in range(n_beams):
+            if not valid[a, i]:
+                continue
+            total = 0
+            for d in range(tally.shape[2] - 1, -1, -1):
+                total += tally[a, i, d]
+                if total >= depth:
+                    floor[a, i] = base[a, i] + d
+                    break
+    return floor
 
 
 @nb.njit(cache=True, parallel=True, nogil=True)
