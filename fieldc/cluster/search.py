@@ -598,11 +598,17 @@ def _contains(arr, n, x):
 def _force_moves(prof, w, g, k, movers, m1, wsum):
     """Move the listed items (all of one group a) each to the other group where it costs
     least, fields growing as they arrive. m1 (k, n_beams): the exact fields, wsum (k,):
-    group weights, both updated (a's field rescanned). Returns the exact J afterwards."""
+    group weights, both updated (a's field recounted where a mover held its maximum).
+    Returns the exact J afterwards."""
     n, nb_ = prof.shape
     area = np.zeros(k)
     _areas(m1, wsum, area)
     a = g[movers[0]]
+    ra = m1[a]
+    held = np.zeros(nb_, dtype=np.bool_)  # beams where a mover holds a's maximum
+    for c in movers:
+        for j in range(nb_):
+            held[j] |= np.int64(prof[c, j]) == ra[j]
     for c in movers:
         p = prof[c]
         bb = -1
@@ -629,12 +635,14 @@ def _force_moves(prof, w, g, k, movers, m1, wsum):
                 rb[j] = np.int64(p[j])
         wsum[a] -= w[c]
         wsum[bb] += w[c]
-    ra = m1[a]
-    ra[:] = 0
+    # a's field anew where it can have shrunk (elsewhere its maximum is still there)
+    beams = np.flatnonzero(held)
+    for j in beams:
+        ra[j] = 0
     for c in range(n):
         if g[c] == a:
             p = prof[c]
-            for j in range(nb_):
+            for j in beams:
                 if np.int64(p[j]) > ra[j]:
                     ra[j] = np.int64(p[j])
     return _areas(m1, wsum, area)
