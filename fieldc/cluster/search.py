@@ -262,6 +262,20 @@ def _removal_area(p, r1, rn, r2, area_a):
 
 
 @nb.njit(cache=True, inline="always")
+def _increase(p, r) -> float:
+    """sum over beams of max(p, r)^2 - r^2: the growth of a field's area (r, int64) when an
+    item (p, uint16) joins. In int64 it is exact in any order and vectorises; summing it
+    whole costs less than stopping early (it equals the float sum of the same squares,
+    every partial sum an integer below 2^53)."""
+    inc = np.int64(0)
+    for i in range(p.shape[0]):
+        f = r[i]
+        x = max(np.int64(p[i]), f)
+        inc += x * x - f * f
+    return float(inc)
+
+
+@nb.njit(cache=True, inline="always")
 def _best_target(prof, w, c, a, k, m1, n1, m2, area, wsum, bar):
     """The group b != a whose move of item c changes J most below -bar: (b, delta), b = -1
     when no move gains more than bar. delta over-estimates the true change, if at all."""
@@ -278,15 +292,7 @@ def _best_target(prof, w, c, a, k, m1, n1, m2, area, wsum, bar):
         limit = (best - base - wc * area[b]) / (wsum[b] + wc)
         if limit <= 0.0:
             continue
-        inc = 0.0
-        r1 = m1[b]
-        for i in range(p.shape[0]):
-            v = float(p[i])
-            f = float(r1[i])
-            if v > f:
-                inc += v * v - f * f
-                if inc >= limit:
-                    break
+        inc = _increase(p, m1[b])
         if inc < limit:
             best = base + wc * area[b] + (wsum[b] + wc) * inc
             best_b = b
@@ -543,15 +549,7 @@ def _shave_candidates(prof, w, k, count, vals, items, lens, m1, area, wsum):
                 limit = (cost_b - w[c] * ab[b]) / (wb[b] + w[c])
                 if limit <= 0.0:
                     continue
-                inc = 0.0
-                rb = grow[b]
-                for j in range(nb_):
-                    v = float(p[j])
-                    f = float(rb[j])
-                    if v > f:
-                        inc += v * v - f * f
-                        if inc >= limit:
-                            break
+                inc = _increase(p, grow[b])
                 if inc < limit:
                     cost_b = w[c] * ab[b] + (wb[b] + w[c]) * inc
                     bb = b
@@ -616,13 +614,7 @@ def _force_moves(prof, w, g, k, movers, m1, wsum):
         for b in range(k):
             if b == a:
                 continue
-            inc = 0.0
-            rb = m1[b]
-            for j in range(nb_):
-                v = float(p[j])
-                f = float(rb[j])
-                if v > f:
-                    inc += v * v - f * f
+            inc = _increase(p, m1[b])
             cost = (wsum[b] + w[c]) * (area[b] + inc) - wsum[b] * area[b]
             if cost < cost_b:
                 cost_b = cost
