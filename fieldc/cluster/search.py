@@ -276,6 +276,15 @@ def _increase(p, r) -> float:
 
 
 @nb.njit(cache=True, inline="always")
+def _join(p, r, area, b):
+    """An item (p) joins group b: its field r grows to the maximum, area[b] by
+    _increase (exact: area holds integers)."""
+    area[b] += _increase(p, r)
+    for i in range(p.shape[0]):
+        r[i] = max(r[i], np.int64(p[i]))
+
+
+@nb.njit(cache=True, inline="always")
 def _best_target(prof, w, c, a, k, m1, n1, m2, area, wsum, bar):
     """The group b != a whose move of item c changes J most below -bar: (b, delta), b = -1
     when no move gains more than bar. delta over-estimates the true change, if at all."""
@@ -553,12 +562,7 @@ def _shave_candidates(prof, w, k, count, vals, items, lens, m1, area, wsum):
                 if inc < limit:
                     cost_b = w[c] * ab[b] + (wb[b] + w[c]) * inc
                     bb = b
-            rb = grow[bb]
-            for j in range(nb_):
-                v = np.int64(p[j])
-                if v > rb[j]:
-                    ab[bb] += float(v) ** 2 - float(rb[j]) ** 2
-                    rb[j] = v
+            _join(p, grow[bb], ab, bb)
             wb[bb] += w[c]
             inserted += cost_b
             # a's field without the moved items, from its top lists
@@ -620,11 +624,7 @@ def _force_moves(prof, w, g, k, movers, m1, wsum):
                 cost_b = cost
                 bb = b
         g[c] = bb
-        rb = m1[bb]
-        for j in range(nb_):
-            if np.int64(p[j]) > rb[j]:
-                area[bb] += float(p[j]) ** 2 - float(rb[j]) ** 2
-                rb[j] = np.int64(p[j])
+        _join(p, m1[bb], area, bb)
         wsum[a] -= w[c]
         wsum[bb] += w[c]
     # a's field anew where it can have shrunk (elsewhere its maximum is still there)
