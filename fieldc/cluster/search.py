@@ -99,11 +99,11 @@ def _shave_round(prof, w, g, k, threads, total: float, tallies) -> float:
             break
         movers = np.ascontiguousarray(items[a, i, : size[a, i]])
         backup = g[movers].copy(), m1.copy(), wsum.copy()
-        new_total = _force_moves(prof, w, g, k, movers, m1, wsum)
+        new_total = _force_moves(prof, w, g, k, movers, m1, wsum, *tallies)
         if new_total < total - bar:
             total = new_total
-            _count_moves(prof, movers, backup[0], g, *tallies)
         else:
+            _count_moves(prof, movers, g[movers], backup[0], *tallies)  # undone
             g[movers], m1[:], wsum[:] = backup
     return total
 
@@ -435,14 +435,26 @@ def _tally_all(prof, g, m1, tally, base, valid, chunks):
 
 
 @nb.njit(cache=True)
-def _count_moves(prof, movers, before, g, tally, base, valid):
-    """Count the moves of the items movers from their groups before to g."""
+def _count_moves(prof, movers, source, target, tally, base, valid):
+    """Count the moves of the items movers[r] from group source[r] to target[r]."""
     if tally.shape[0] == 0:
         return
     for r in range(movers.shape[0]):
         c = movers[r]
-        _count(prof[c], before[r], -1, tally, base, valid)
-        _count(prof[c], g[c], 1, tally, base, valid)
+        _count(prof[c], source[r], -1, tally, base, valid)
+        _count(prof[c], target[r], 1, tally, base, valid)
+
+
+@nb.njit(cache=True)
+def _top_counted(a, i, tally, base, valid) -> np.int64:
+    """Group a's maximum on beam i from its value counts, or -1 when they do not show it
+    (no counts, or none left in the window above a threshold above 0)."""
+    if tally.shape[0] == 0 or not valid[a, i]:
+        return np.int64(-1)
+    for d in range(tally.shape[2] - 1, -1, -1):
+        if tally[a, i, d] > 0:
+            return base[a, i] + d
+    return np.int64(-1)
 
 
 # ---- shave moves: a group's field shrinks on one beam when its top cells all leave ----
@@ -597,11 +609,12 @@ def _contains(arr, n, x):
 
 
 @nb.njit(cache=True, nogil=True)
-def _force_moves(prof, w, g, k, movers, m1, wsum):
+def _force_moves(prof, w, g, k, movers, m1, wsum, tally, base, valid):
     """Move the listed items (all of one group a) each to the other group where it costs
     least, fields growing as they arrive. m1 (k, n_beams): the exact fields, wsum (k,):
-    group weights, both updated (a's field recounted where a mover held its maximum).
-    Returns the exact J afterwards."""
+    group weights, both updated (a's field recounted where a mover held its maximum,
+    from the value counts where they show it); the moves are counted. Returns the exact
+    J afterwards."""
     n, nb_ = prof.shape
     area = np.zeros(k)
     _areas(m1, wsum, area)
@@ -627,10 +640,19 @@ def _force_moves(prof, w, g, k, movers, m1, wsum):
         _join(p, m1[bb], area, bb)
         wsum[a] -= w[c]
         wsum[bb] += w[c]
+    _count_moves(prof, movers, np.full(len(movers), a), g[movers], tally, base, valid)
     # a's field anew where it can have shrunk (elsewhere its maximum is still there)
+    for j in range(nb_):
+        if held[j]:
+            top = _top_counted(a, j, tally, base, valid)
+            if top >= 0:
+                ra[j] = top
+                held[j] = False
     beams = np.flatnonzero(held)
     for j in beams:
         ra[j] = 0
+    if len(beams) == 0:
+        return _areas(m1, wsum, area)
     for c in range(n):
         if g[c] == a:
             p = prof[c]
