@@ -547,8 +547,10 @@ def _shave_candidates(prof, w, k, count, vals, items, lens, m1, area, wsum):
         ptr = np.zeros(nb_, dtype=np.int64)
         moved = np.empty(depth, dtype=np.int64)
         cur = np.empty(nb_, dtype=np.int64)  # a's field without the moved items
+        head = np.empty(nb_, dtype=np.int64)  # items[a, j, ptr[j]], -1 past the end
         for j in range(nb_):
             cur[j] = m1[a, j]
+            head[j] = items[a, j, 0] if lens[a, j] > 0 else -1
         area_a = area[a]
         inserted = 0.0
         w_out = 0.0
@@ -579,13 +581,13 @@ def _shave_candidates(prof, w, k, count, vals, items, lens, m1, area, wsum):
             inserted += cost_b
             # a's field without the moved items, from its top lists
             for j in range(nb_):
-                q = ptr[j]
-                if q >= lens[a, j] or items[a, j, q] != c:
+                if head[j] != c:
                     continue  # the first item not moved before is still there
-                q += 1
+                q = ptr[j] + 1
                 while q < lens[a, j] and _contains(moved, s, items[a, j, q]):
                     q += 1
                 ptr[j] = q
+                head[j] = items[a, j, q] if q < lens[a, j] else -1
                 # past the list's end the depth-th value bounds the rest from above
                 nv = vals[a, j, q] if q < lens[a, j] else vals[a, j, depth - 1]
                 nv = max(nv, np.int64(0))
