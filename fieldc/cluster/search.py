@@ -414,13 +414,17 @@ def _search(prof, w, g, k, max_sweeps, stop_gain, chunks, tally, base, valid, fr
 @nb.njit(cache=True, parallel=True, nogil=True)
 def _tally_all(prof, g, m1, tally, base, valid, chunks):
     """Count every group's values on every beam in a window below its maximum m1 (beams
-    in parallel chunks)."""
+    in parallel chunks); not where the maximum is 0 (it is never held alone there, and
+    counting every member would cost most)."""
     n, nb_ = prof.shape
     k, window = tally.shape[0], tally.shape[2]
     for a in range(k):
         for i in range(nb_):
+            valid[a, i] = m1[a, i] > 0
+            # where not counted, a base above every value keeps the pass branch-free
             base[a, i] = max(np.int64(0), m1[a, i] - (window - COUNT_HEADROOM))
-            valid[a, i] = True
+            if not valid[a, i]:
+                base[a, i] = np.int64(1) << 40
     tally[:] = 0
     chunks = max(1, min(nb_, chunks))
     for t in nb.prange(chunks):
