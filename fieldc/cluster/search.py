@@ -55,15 +55,16 @@ def local_search(
     sweeps = FINE_SWEEPS if big else MAX_SWEEPS
     tallies = _tallies(k, prof.shape[1])
     tally, base, valid = tallies
-    hist = list(_search(prof, w, g, k, sweeps, STOP_GAIN, threads, tally, base, valid, True))
+    span = _spans(prof)
+    hist = list(_search(prof, span, w, g, k, sweeps, STOP_GAIN, threads, tally, base, valid, True))
     for _ in range(shave_rounds):
         before = hist[-1]
-        total = _shave_round(prof, w, g, k, threads, before, tallies)
+        total = _shave_round(prof, span, w, g, k, threads, before, tallies)
         if total >= before:
             break
         hist.append(total)
         sweeps = 1 if big else MAX_SWEEPS
-        more = _search(prof, w, g, k, sweeps, STOP_GAIN, threads, tally, base, valid, False)
+        more = _search(prof, span, w, g, k, sweeps, STOP_GAIN, threads, tally, base, valid, False)
         hist.extend(more[1:])
         if before - hist[-1] < SHAVE_STOP_GAIN * before:
             break
@@ -79,7 +80,7 @@ def _tallies(k: int, n_beams: int):
     return tally, np.zeros((rows, n_beams), dtype=np.int64), np.zeros((rows, n_beams), dtype=bool)
 
 
-def _shave_round(prof, w, g, k, threads, total: float, tallies) -> float:
+def _shave_round(prof, span, w, g, k, threads, total: float, tallies) -> float:
     """Try the best shave of every group (most promising first), keeping each that lowers
     J exactly; g and the value counts (tallies) are updated in place. Returns J
     afterwards."""
@@ -91,7 +92,7 @@ def _shave_round(prof, w, g, k, threads, total: float, tallies) -> float:
     wsum = np.bincount(g, weights=w, minlength=k)
     area = (m1.astype(np.float64) ** 2).sum(axis=1)
     count = np.bincount(g, minlength=k).astype(np.int64)
-    gain, size = _shave_candidates(prof, w, k, count, vals, items, lens, m1, area, wsum)
+    gain, size = _shave_candidates(prof, span, w, k, count, vals, items, lens, m1, area, wsum)
     bar = 1e-12 * total
     for a in np.argsort(gain.min(axis=1), kind="stable"):
         i = int(np.argmin(gain[a]))
@@ -99,7 +100,7 @@ def _shave_round(prof, w, g, k, threads, total: float, tallies) -> float:
             break
         movers = np.ascontiguousarray(items[a, i, : size[a, i]])
         backup = g[movers].copy(), m1.copy(), wsum.copy()
-        new_total = _force_moves(prof, w, g, k, movers, m1, wsum, *tallies)
+        new_total = _force_moves(prof, span, w, g, k, movers, m1, wsum, *tallies)
         if new_total < total - bar:
             total = new_total
         else:
@@ -275,6 +276,25 @@ def _increase(p, r) -> float:
     return float(inc)
 
 
+@nb.njit(cache=True, parallel=True, nogil=True)
+def _spans(prof):
+    """Each item's beams from its first to its last value above 0: (n, 2) int64 [start,
+    stop); an item of zeros gets an empty span. Outside it a value 0 changes no area."""
+    n, nb_ = prof.shape
+    span = np.zeros((n, 2), dtype=np.int64)
+    for c in nb.prange(n):
+        p = prof[c]
+        s0 = 0
+        while s0 < nb_ and p[s0] == 0:
+            s0 += 1
+        s1 = nb_
+        while s1 > s0 and p[s1 - 1] == 0:
+            s1 -= 1
+        span[c, 0] = s0
+        span[c, 1] = s1
+    return span
+
+
 @nb.njit(cache=True, inline="always")
 def _join(p, r, area, b):
     """An item (p) joins group b: its field r grows to the maximum, area[b] by
@@ -285,12 +305,14 @@ def _join(p, r, area, b):
 
 
 @nb.njit(cache=True, inline="always")
-def _best_target(prof, w, c, a, k, m1, n1, m2, area, wsum, bar):
+def _best_target(prof, span, w, c, a, k, m1, n1, m2, area, wsum, bar):
     """The group b != a whose move of item c changes J most below -bar: (b, delta), b = -1
-    when no move gains more than bar. delta over-estimates the true change, if at all."""
+    when no move gains more than bar. delta over-estimates the true change, if at all.
+    Only the item's span of beams counts (a value 0 changes no area)."""
     wc = w[c]
-    p = prof[c]
-    removed = _removal_area(p, m1[a], n1[a], m2[a], area[a])
+    s0, s1 = span[c, 0], span[c, 1]
+    p = prof[c, s0:s1]
+    removed = _removal_area(p, m1[a, s0:s1], n1[a, s0:s1], m2[a, s0:s1], area[a])
     base = (wsum[a] - wc) * removed - wsum[a] * area[a]
     best = -bar
     best_b = -1
@@ -301,7 +323,7 @@ def _best_target(prof, w, c, a, k, m1, n1, m2, area, wsum, bar):
         limit = (best - base - wc * area[b]) / (wsum[b] + wc)
         if limit <= 0.0:
             continue
-        inc = _increase(p, m1[b])
+        inc = _increase(p, m1[b, s0:s1])
         if inc < limit:
             best = base + wc * area[b] + (wsum[b] + wc) * inc
             best_b = b
@@ -309,12 +331,12 @@ def _best_target(prof, w, c, a, k, m1, n1, m2, area, wsum, bar):
 
 
 @nb.njit(cache=True, parallel=True, nogil=True)
-def _propose(prof, w, g, k, m1, n1, m2, area, wsum, count, bar, target):
+def _propose(prof, span, w, g, k, m1, n1, m2, area, wsum, count, bar, target):
     for c in nb.prange(prof.shape[0]):
         a = g[c]
         target[c] = -1
         if count[a] > 1:
-            b, _ = _best_target(prof, w, c, a, k, m1, n1, m2, area, wsum, bar)
+            b, _ = _best_target(prof, span, w, c, a, k, m1, n1, m2, area, wsum, bar)
             target[c] = b
 
 
@@ -340,7 +362,7 @@ def _area_of(m1, a, area):
 
 
 @nb.njit(cache=True, nogil=True)
-def _search(prof, w, g, k, max_sweeps, stop_gain, chunks, tally, base, valid, fresh):
+def _search(prof, span, w, g, k, max_sweeps, stop_gain, chunks, tally, base, valid, fresh):
     """The local search (see local_search); g is updated in place. Returns J per sweep.
     tally, base, valid: the value counts that spare most recounts (_recount), kept up to
     date (empty: recount from the members every time, the same result, slower); fresh:
@@ -364,7 +386,7 @@ def _search(prof, w, g, k, max_sweeps, stop_gain, chunks, tally, base, valid, fr
     target = np.empty(n, dtype=np.int64)
     for _ in range(max_sweeps):
         bar = 1e-12 * total
-        _propose(prof, w, g, k, m1, n1, m2, area, wsum, count, bar, target)
+        _propose(prof, span, w, g, k, m1, n1, m2, area, wsum, count, bar, target)
         moved = 0
         for c in range(n):
             if target[c] < 0:
@@ -372,7 +394,7 @@ def _search(prof, w, g, k, max_sweeps, stop_gain, chunks, tally, base, valid, fr
             a = g[c]
             if count[a] <= 1:
                 continue
-            b, _ = _best_target(prof, w, c, a, k, m1, n1, m2, area, wsum, bar)
+            b, _ = _best_target(prof, span, w, c, a, k, m1, n1, m2, area, wsum, bar)
             if b < 0:
                 continue
             g[c] = b
@@ -524,7 +546,7 @@ def _list_floors(k, n_beams, depth, tally, base, valid):
 
 
 @nb.njit(cache=True, parallel=True, nogil=True)
-def _shave_candidates(prof, w, k, count, vals, items, lens, m1, area, wsum):
+def _shave_candidates(prof, span, w, k, count, vals, items, lens, m1, area, wsum):
     """For every group a and beam i: the best number s of a's top items on beam i to move
     out (each to the group where it costs least, fields growing as they arrive) and the
     predicted change of J: gain (k, n_beams) float64 (0 = no gain), size (k, n_beams)."""
@@ -565,7 +587,8 @@ def _shave_candidates(prof, w, k, count, vals, items, lens, m1, area, wsum):
             c = items[a, i, s - 1]
             moved[s - 1] = c
             w_out += w[c]
-            p = prof[c]
+            s0, s1 = span[c, 0], span[c, 1]
+            p = prof[c, s0:s1]
             # the cheapest other group for c, as fields stand now
             bb = -1
             cost_b = np.inf
@@ -576,11 +599,11 @@ def _shave_candidates(prof, w, k, count, vals, items, lens, m1, area, wsum):
                 limit = (cost_b - w[c] * ab[b]) / (wb[b] + w[c])
                 if limit <= 0.0:
                     continue
-                inc = _increase(p, grow[b])
+                inc = _increase(p, grow[b, s0:s1])
                 if inc < limit:
                     cost_b = w[c] * ab[b] + (wb[b] + w[c]) * inc
                     bb = b
-            _join(p, grow[bb], ab, bb)
+            _join(p, grow[bb, s0:s1], ab, bb)
             wb[bb] += w[c]
             inserted += cost_b
             # a's field without the moved items, from its top lists
@@ -615,7 +638,7 @@ def _contains(arr, n, x):
 
 
 @nb.njit(cache=True, nogil=True)
-def _force_moves(prof, w, g, k, movers, m1, wsum, tally, base, valid):
+def _force_moves(prof, span, w, g, k, movers, m1, wsum, tally, base, valid):
     """Move the listed items (all of one group a) each to the other group where it costs
     least, fields growing as they arrive. m1 (k, n_beams): the exact fields, wsum (k,):
     group weights, both updated (a's field recounted where a mover held its maximum,
@@ -631,19 +654,20 @@ def _force_moves(prof, w, g, k, movers, m1, wsum, tally, base, valid):
         for j in range(nb_):
             held[j] |= np.int64(prof[c, j]) == ra[j]
     for c in movers:
-        p = prof[c]
+        s0, s1 = span[c, 0], span[c, 1]
+        p = prof[c, s0:s1]
         bb = -1
         cost_b = np.inf
         for b in range(k):
             if b == a:
                 continue
-            inc = _increase(p, m1[b])
+            inc = _increase(p, m1[b, s0:s1])
             cost = (wsum[b] + w[c]) * (area[b] + inc) - wsum[b] * area[b]
             if cost < cost_b:
                 cost_b = cost
                 bb = b
         g[c] = bb
-        _join(p, m1[bb], area, bb)
+        _join(p, m1[bb, s0:s1], area, bb)
         wsum[a] -= w[c]
         wsum[bb] += w[c]
     _count_moves(prof, movers, np.full(len(movers), a), g[movers], tally, base, valid)
