@@ -126,16 +126,26 @@ def span(ax, ay, ra, bx, by, rb, geo):
 
 
 @nb.njit(cache=True)
-def beams_into(ax, ay, ra, bx, by, rb, tang, tx, i0, i1, geo, ub, uc, out):
+def beams_into(ax, ay, ra, bx, by, rb, tang, tx, i0, i1, geo, ub, uc, out, buf, bound, limit):
     """out[i] = the capsule's largest distance from P within beam i's footprint, for
-    i0 <= i <= i1 (NONE where it misses)."""
+    i0 <= i <= i1 (NONE where it misses), except on the beams where bound < buf[i] and
+    bound <= limit[i] (buf, limit: (n_beams,)), which keep their value: bound =
+    far_bound(...) says there that the value would not exceed buf[i] nor limit[i] (pass
+    bound = inf for every beam). The value of a beam does not depend on which others
+    are skipped."""
     px, py = geo[0], geo[1]
     if geo[7]:
         ia = beam_of_point(ax, ay, geo) if (ax != px or ay != py) else -10
         ib = beam_of_point(bx, by, geo) if (bx != px or by != py) else -10
-        prev = ray_far(px, py, ub[i0, 0], ub[i0, 1], ax, ay, ra, bx, by, rb, tang, tx)
+        prev = NONE
+        have = -1  # the boundary ray prev holds
         for i in range(i0, i1 + 1):
+            if bound < buf[i] and bound <= limit[i]:
+                continue
+            if have != i:
+                prev = ray_far(px, py, ub[i, 0], ub[i, 1], ax, ay, ra, bx, by, rb, tang, tx)
             nxt = ray_far(px, py, ub[i + 1, 0], ub[i + 1, 1], ax, ay, ra, bx, by, rb, tang, tx)
+            have = i + 1
             v = max(prev, nxt)
             if i == ia:
                 v = max(v, math.hypot(ax - px, ay - py) + ra)
@@ -145,7 +155,38 @@ def beams_into(ax, ay, ra, bx, by, rb, tang, tx, i0, i1, geo, ub, uc, out):
             prev = nxt
     else:
         for i in range(i0, i1 + 1):
+            if bound < buf[i] and bound <= limit[i]:
+                continue
             out[i] = ray_far(px, py, uc[i, 0], uc[i, 1], ax, ay, ra, bx, by, rb, tang, tx)
+
+
+FAR_SLACK = 1e-6  # relative: 20x the rounding error of a far intersection (see far_bound)
+
+
+@nb.njit(cache=True)
+def far_bound(ax, ay, ra, bx, by, rb, tang, tx, px, py) -> float:
+    """An upper bound of every value beams_into can compute for the capsule (P outside
+    it), rounding included; inf where none is proved.
+
+    Exactly, a far intersection lies in the capsule, whose farthest point from P is
+    max(|A-P| + ra, |B-P| + rb). In floats, a disk's far intersection b + sqrt(b^2 - c)
+    exceeds |w| + r by at most ~5e-8 relative (r = 0: the cancellation in b^2 - c under
+    the root; less for r > 0); FAR_SLACK is 20 times that. A tangent segment's hit
+    t = cross(d, e) / cross(u, e) is as accurate only where P keeps away from the
+    segment's line (a ray nearly along the line meets it at a noisy t): with the
+    distance D of P from the line at least 1e-6 (|d| + |e|), a ray that meets the
+    segment has |cross(u, e)| >= ~D |e| / (|d| + |e|), so t errs by < 1e-9 relative and
+    lies within the segment's ends to 1e-9 |e|; otherwise no bound (inf)."""
+    if tang:
+        for k in range(2):
+            q0x, q0y = tx[4 * k], tx[4 * k + 1]
+            ex, ey = tx[4 * k + 2] - q0x, tx[4 * k + 3] - q0y
+            dx, dy = q0x - px, q0y - py
+            le = math.hypot(ex, ey)
+            if abs(dx * ey - dy * ex) < 1e-6 * le * (math.hypot(dx, dy) + le):
+                return np.inf
+    far = max(math.hypot(ax - px, ay - py) + ra, math.hypot(bx - px, by - py) + rb)
+    return far * (1.0 + FAR_SLACK)
 
 
 @nb.njit(cache=True)
@@ -158,7 +199,7 @@ def _requirements(ax, ay, ra, bx, by, rb, geo, ub, uc):
     dlo, dhi = span(ax, ay, ra, bx, by, rb, geo)
     i0, i1 = beam_range(dlo, dhi, geo)
     if i1 >= i0:
-        beams_into(ax, ay, ra, bx, by, rb, tang, tx, i0, i1, geo, ub, uc, out)
+        beams_into(ax, ay, ra, bx, by, rb, tang, tx, i0, i1, geo, ub, uc, out, out, np.inf, out)
     return out, False, in_view(dlo, dhi, geo)
 
 

@@ -56,7 +56,8 @@ def _reach_bound(x, y, v_norm, m, jx, jy, own) -> float:
 @nb.njit(cache=True)
 def _scratch(n_beams, n_pieces, n_joints):
     """Per-thread buffers of _cell_requirements: buf, who, work, sc, cand, piece_c,
-    piece_z (see there)."""
+    piece_z, per-piece capsule data (n_pieces, 16) float and (n_pieces, 5) int, the visit
+    order (n_pieces,), and +inf (n_beams,) (see there)."""
     k = max(sweep.scratch_size(n_joints), 4 * n_joints + 2)
     return (
         np.full(n_beams, NONE),
@@ -66,6 +67,10 @@ def _scratch(n_beams, n_pieces, n_joints):
         np.full(n_beams, NONE),
         np.full(n_beams, NONE),
         np.full(n_beams, NONE),
+        np.zeros((n_pieces, 16)),
+        np.zeros((n_pieces, 5), dtype=np.int64),
+        np.zeros(n_pieces, dtype=np.int64),
+        np.full(n_beams, np.inf),
     )
 
 
@@ -123,25 +128,33 @@ def piece_capsule(s, h, bounded, arm, phi, jx, jy, dcum, chords, own):
 @nb.njit(cache=True)
 def _cell_requirements(c, h, bounded, arm, geo, ub, uc, scratch, enough):
     """Requirements of one cell (bounded) or pose (not bounded) into buf (n_beams,),
-    NONE where nothing; who[i] = the piece that set buf[i]; work[s, j] = joint j's share
-    of piece s's displacement. buf, cand, piece_c, piece_z are all NONE on entry; buf
-    is NONE outside the returned range on exit, the others everywhere.
+    NONE where nothing; who[i] = the piece that set buf[i] (the first in piece order
+    among equal values); work[s, j] = joint j's share of piece s's displacement. buf,
+    cand, piece_c, piece_z are all NONE on entry; buf is NONE outside the returned range
+    on exit, the others everywhere.
     enough: (n_beams,) a piece whose capsule bound is at most this on all its beams
     skips the (costlier) hull bound; the cell's acceptance against lower + tolerance
     cannot change by it (pass -inf everywhere to always take the smaller bound).
     Returns (lo, hi, status, near): the beam range written, status bits, and the
-    nearest distance from P to any piece."""
-    buf, who, work, sc, cand, piece_c, piece_z = scratch
+    nearest distance from P to any piece.
+
+    The pieces are visited farthest capsule first (the order changes no result: max and
+    min are exact, ties go to the lower piece); a beam where a piece's capsule provably
+    stays below what earlier pieces wrote (capsule.far_bound) cannot change buf or who
+    and is not computed, unless its capsule value could still decide `enough`."""
+    buf, who, work, sc, cand, piece_c, piece_z, pdat, pint, order, always = scratch
     link, va, vb, r0, lengths, base = arm
     n_joints = len(lengths)
+    n_pieces = link.shape[0]
     phi, jx, jy, dcum, chords, own = _kinematics(c, h, bounded, lengths, base, sc, n_joints)
     px, py = geo[0], geo[1]
     lo_all, hi_all = geo[4], -1
     status = 0
     near = np.inf
-    tx = sc[9, :8]
     hx, hy = sc[7], sc[8]
-    for s in range(link.shape[0]):
+    limit = enough if bounded else always
+    # the capsules: status-free geometry, far bounds, visit order (insertion sort)
+    for s in range(n_pieces):
         m = link[s]
         ax, ay, ra, bx, by, rb = piece_capsule(s, h, bounded, arm, phi, jx, jy, dcum, chords, own)
         if bounded:
@@ -151,20 +164,43 @@ def _cell_requirements(c, h, bounded, arm, geo, ub, uc, scratch, enough):
                     work[s, j] = h[j] * max(
                         math.hypot(ax - jx[j], ay - jy[j]), math.hypot(bx - jx[j], by - jy[j])
                     )
+        d = pdat[s]
+        d[0], d[1], d[2], d[3], d[4], d[5] = ax, ay, ra, bx, by, rb
+        tx = d[6:14]
         # bound 1: the tapered capsule (exact geometry when not bounded)
         tang, inside, dist = capsule.setup(ax, ay, ra, bx, by, rb, px, py, tx)
         near = min(near, dist)
         caps_ok = not inside
         ci0, ci1 = 0, -1
+        far = np.inf
         if caps_ok:
             dlo, dhi = capsule.span(ax, ay, ra, bx, by, rb, geo)
             caps_ok = in_view(dlo, dhi, geo)
             ci0, ci1 = beam_range(dlo, dhi, geo)
+            if caps_ok:
+                far = capsule.far_bound(ax, ay, ra, bx, by, rb, tang, tx, px, py)
+        d[14] = far
+        q = pint[s]
+        q[0], q[1], q[2], q[3], q[4] = tang, inside, caps_ok, ci0, ci1
+        k = s
+        while k > 0 and pdat[order[k - 1], 14] < far:
+            order[k] = order[k - 1]
+            k -= 1
+        order[k] = s
+    for o in range(n_pieces):
+        s = order[o]
+        m = link[s]
+        d = pdat[s]
+        ax, ay, ra, bx, by, rb, far = d[0], d[1], d[2], d[3], d[4], d[5], d[14]
+        tx = d[6:14]
+        q = pint[s]
+        tang, inside, caps_ok, ci0, ci1 = q[0] != 0, q[1] != 0, q[2] != 0, q[3], q[4]
         # the capsule's values first: enough on its own where it already passes
         caps_done = False
         easy = False
         if bounded and caps_ok and ci1 >= ci0:
-            capsule.beams_into(ax, ay, ra, bx, by, rb, tang, tx, ci0, ci1, geo, ub, uc, piece_c)
+            capsule.beams_into(ax, ay, ra, bx, by, rb, tang, tx, ci0, ci1, geo, ub, uc, piece_c,
+                               buf, far, limit)  # fmt: skip
             caps_done = True
             easy = True
             for i in range(ci0, ci1 + 1):
@@ -201,9 +237,13 @@ def _cell_requirements(c, h, bounded, arm, geo, ub, uc, scratch, enough):
             lo_all = min(lo_all, i0)
             hi_all = max(hi_all, i1)
         if caps_ok and not caps_done and i1 >= i0:
-            capsule.beams_into(ax, ay, ra, bx, by, rb, tang, tx, i0, i1, geo, ub, uc, piece_c)
+            capsule.beams_into(ax, ay, ra, bx, by, rb, tang, tx, i0, i1, geo, ub, uc, piece_c,
+                               buf, far, limit)  # fmt: skip
         if zono_ok:
-            sweep.hull_beams_into(hx, hy, nh, rz, i0, i1, geo, ub, uc, cand, piece_z, sc[10:18])
+            # far bounds the piece's values min(capsule, hull) where the capsule is in view
+            sweep.hull_beams_into(hx, hy, nh, rz, i0, i1, geo, ub, uc, cand, piece_z, sc[10:18],
+                                  buf, far)  # fmt: skip
+        # skipped beams hold NONE in piece_c / piece_z, so v = NONE: no change
         for i in range(i0, i1 + 1):
             if caps_ok and zono_ok:
                 v = min(piece_c[i], piece_z[i])
@@ -212,7 +252,7 @@ def _cell_requirements(c, h, bounded, arm, geo, ub, uc, scratch, enough):
             else:
                 v = piece_z[i]
             piece_z[i] = NONE
-            if v > buf[i]:
+            if v > buf[i] or (v == buf[i] and v > NONE and s < who[i]):
                 buf[i] = v
                 who[i] = s
         for i in range(min(i0, ci0), max(i1, ci1) + 1):
@@ -390,7 +430,7 @@ def _reached(centres, arm, geo, n_chunks):
     zero = np.zeros(n_joints)
     for t in nb.prange(n_chunks):
         sc = _scratch(n_beams, n_pieces, n_joints)[3]
-        tx = sc[9, :8]
+        tx = sc[9, :8]  # (_cell_requirements keeps its tangents per piece)
         for k in range(t * n // n_chunks, (t + 1) * n // n_chunks):
             phi, jx, jy, dcum, chords, own = _kinematics(
                 centres[k], zero, False, arm[4], arm[5], sc, n_joints

@@ -147,9 +147,11 @@ def hull_span(hx, hy, nh, r, geo):
 
 
 @nb.njit(cache=True)
-def hull_beams_into(hx, hy, nh, r, i0, i1, geo, ub, uc, cand, out, tab):
+def hull_beams_into(hx, hy, nh, r, i0, i1, geo, ub, uc, cand, out, tab, buf, bound):
     """out[i] = the dilated hull's largest distance from P within beam i's footprint for
-    i0 <= i <= i1 (NONE where it misses). cand: (n_beams,) all NONE on entry and exit.
+    i0 <= i <= i1 (NONE where it misses), except where bound < buf[i] ((n_beams,)):
+    those beams keep their value (pass bound = inf for all). cand: (n_beams,) all NONE
+    on entry and exit.
     Per ray as hull_ray_far, with the terms of every vertex disk and offset edge that do
     not depend on the ray computed once into tab ((8, >= nh) scratch)."""
     px, py = geo[0], geo[1]
@@ -161,14 +163,23 @@ def hull_beams_into(hx, hy, nh, r, i0, i1, geo, ub, uc, cand, out, tab):
                 ik = beam_of_point(hx[k], hy[k], geo)
                 if i0 <= ik <= i1 and dk + r > cand[ik]:
                     cand[ik] = dk + r
-        prev = _hull_ray_far_table(ub[i0, 0], ub[i0, 1], nh, tab)
+        prev = NONE
+        have = -1  # the boundary ray prev holds
         for i in range(i0, i1 + 1):
+            if bound < buf[i]:
+                cand[i] = NONE
+                continue
+            if have != i:
+                prev = _hull_ray_far_table(ub[i, 0], ub[i, 1], nh, tab)
             nxt = _hull_ray_far_table(ub[i + 1, 0], ub[i + 1, 1], nh, tab)
+            have = i + 1
             out[i] = max(prev, nxt, cand[i])
             cand[i] = NONE
             prev = nxt
     else:
         for i in range(i0, i1 + 1):
+            if bound < buf[i]:
+                continue
             out[i] = _hull_ray_far_table(uc[i, 0], uc[i, 1], nh, tab)
 
 
@@ -262,7 +273,7 @@ def _requirements(x, y, r, geo, ub, uc):
     i0, i1 = beam_range(dlo, dhi, geo)
     if i1 >= i0:
         tab = np.empty((8, max(nh, 1)))
-        hull_beams_into(hx, hy, nh, r, i0, i1, geo, ub, uc, cand, out, tab)
+        hull_beams_into(hx, hy, nh, r, i0, i1, geo, ub, uc, cand, out, tab, out, np.inf)
     return out, False, in_view(dlo, dhi, geo)
 
 
