@@ -15,7 +15,7 @@ import math
 import numba as nb
 import numpy as np
 
-from fieldc.footprint import beam_of_point, beam_range, device_span, in_view, wrap
+from fieldc.footprint import beam_of_angle, beam_range, device_span, in_view, wrap
 
 NONE = -1.0  # requirement of a beam that sees nothing
 
@@ -66,6 +66,14 @@ def ray_far(px, py, ux, uy, ax, ay, ra, bx, by, rb, tang, tx) -> float:
 def setup(ax, ay, ra, bx, by, rb, px, py, tx):
     """Outer tangent segments into tx; returns (tangents exist, P inside S, distance from
     P to S (0 inside))."""
+    da = math.hypot(ax - px, ay - py)
+    db = math.hypot(bx - px, by - py)
+    return setup_at(ax, ay, ra, bx, by, rb, px, py, tx, da, db)
+
+
+@nb.njit(cache=True)
+def setup_at(ax, ay, ra, bx, by, rb, px, py, tx, da, db):
+    """setup with da = math.hypot(ax - px, ay - py), db likewise for B, given."""
     ex, ey = bx - ax, by - ay
     d = math.hypot(ex, ey)
     tang = d > abs(ra - rb) and d > 0.0
@@ -82,7 +90,7 @@ def setup(ax, ay, ra, bx, by, rb, px, py, tx):
             tx[4 * k + 1] = ay + ra * ny
             tx[4 * k + 2] = bx + rb * nx
             tx[4 * k + 3] = by + rb * ny
-    dist = min(math.hypot(ax - px, ay - py) - ra, math.hypot(bx - px, by - py) - rb)
+    dist = min(da - ra, db - rb)
     inside = dist <= 0.0
     if tang:
         pos = 0
@@ -119,6 +127,13 @@ def span(ax, ay, ra, bx, by, rb, geo):
     db = math.hypot(bx - px, by - py)
     aa = math.atan2(ay - py, ax - px)
     ab = math.atan2(by - py, bx - px)
+    return span_at(ra, rb, da, db, aa, ab, geo)
+
+
+@nb.njit(cache=True)
+def span_at(ra, rb, da, db, aa, ab, geo):
+    """span from |A-P|, |B-P| (math.hypot) and the plane angles of A and B from P
+    (math.atan2(ay - py, ax - px), likewise for B)."""
     ba = math.asin(min(1.0, ra / da))
     bb = math.asin(min(1.0, rb / db))
     dab = wrap(ab - aa)
@@ -126,17 +141,35 @@ def span(ax, ay, ra, bx, by, rb, geo):
 
 
 @nb.njit(cache=True)
-def beams_into(ax, ay, ra, bx, by, rb, tang, tx, i0, i1, geo, ub, uc, out, buf, bound, limit):
+def beams_into(ax, ay, ra, bx, by, rb, tang, tx, i0, i1, geo, ub, uc, out):
     """out[i] = the capsule's largest distance from P within beam i's footprint, for
-    i0 <= i <= i1 (NONE where it misses), except on the beams where bound < buf[i] and
-    bound <= limit[i] (buf, limit: (n_beams,)), which keep their value: bound =
-    far_bound(...) says there that the value would not exceed buf[i] nor limit[i] (pass
-    bound = inf for every beam). The value of a beam does not depend on which others
-    are skipped."""
+    i0 <= i <= i1 (NONE where it misses)."""
+    px, py = geo[0], geo[1]
+    ia = beam_of_angle(math.atan2(ay - py, ax - px), geo) if (ax != px or ay != py) else -10
+    ib = beam_of_angle(math.atan2(by - py, bx - px), geo) if (bx != px or by != py) else -10
+    fa = math.hypot(ax - px, ay - py) + ra
+    fb = math.hypot(bx - px, by - py) + rb
+    no = np.empty(0, dtype=np.int64)
+    beams_at(ax, ay, ra, bx, by, rb, tang, tx, i0, i1, geo, ub, uc, ia, ib, fa, fb, np.inf,
+             out, out, out, no, 0, False)  # fmt: skip
+
+
+@nb.njit(cache=True)
+def beams_at(ax, ay, ra, bx, by, rb, tang, tx, i0, i1, geo, ub, uc, ia, ib, fa, fb, bound,
+             limit, buf, out, who, s, fold):  # fmt: skip
+    """beams_into with A's and B's beams and farthest distances given (ia, ib: the beams
+    of their directions, -10 for none; fa = math.hypot(ax - px, ay - py) + ra, fb
+    likewise), skipping the beams where bound < buf[i] and bound <= limit[i] ((n_beams,)
+    each): far_bound's bound says there that the value would not exceed buf[i] nor
+    limit[i] (bound = inf: none skipped). A beam's value does not depend on which others
+    are skipped.
+
+    fold False: the value into out[i] (the skipped beams keep theirs).
+    fold True: folded into the maximum buf (who: the piece that set it): buf[i], who[i]
+    = v, s where v > buf[i], or v == buf[i] > NONE and s < who[i] (the maximum of the
+    pieces with ties to the first, whatever the order they come in)."""
     px, py = geo[0], geo[1]
     if geo[7]:
-        ia = beam_of_point(ax, ay, geo) if (ax != px or ay != py) else -10
-        ib = beam_of_point(bx, by, geo) if (bx != px or by != py) else -10
         prev = NONE
         have = -1  # the boundary ray prev holds
         for i in range(i0, i1 + 1):
@@ -148,45 +181,56 @@ def beams_into(ax, ay, ra, bx, by, rb, tang, tx, i0, i1, geo, ub, uc, out, buf, 
             have = i + 1
             v = max(prev, nxt)
             if i == ia:
-                v = max(v, math.hypot(ax - px, ay - py) + ra)
+                v = max(v, fa)
             if i == ib:
-                v = max(v, math.hypot(bx - px, by - py) + rb)
-            out[i] = v
+                v = max(v, fb)
             prev = nxt
+            if not fold:
+                out[i] = v
+            elif v > buf[i] or (v == buf[i] and v > NONE and s < who[i]):
+                buf[i] = v
+                who[i] = s
     else:
         for i in range(i0, i1 + 1):
             if bound < buf[i] and bound <= limit[i]:
                 continue
-            out[i] = ray_far(px, py, uc[i, 0], uc[i, 1], ax, ay, ra, bx, by, rb, tang, tx)
+            v = ray_far(px, py, uc[i, 0], uc[i, 1], ax, ay, ra, bx, by, rb, tang, tx)
+            if not fold:
+                out[i] = v
+            elif v > buf[i] or (v == buf[i] and v > NONE and s < who[i]):
+                buf[i] = v
+                who[i] = s
 
 
 FAR_SLACK = 1e-6  # relative: 20x the rounding error of a far intersection (see far_bound)
 
 
 @nb.njit(cache=True)
-def far_bound(ax, ay, ra, bx, by, rb, tang, tx, px, py) -> float:
+def far_bound(fa, fb, tang, tx, px, py) -> float:
     """An upper bound of every value beams_into can compute for the capsule (P outside
-    it), rounding included; inf where none is proved.
+    it; fa = |A-P| + ra, fb = |B-P| + rb), rounding included; inf where none is proved.
 
     Exactly, a far intersection lies in the capsule, whose farthest point from P is
-    max(|A-P| + ra, |B-P| + rb). In floats, a disk's far intersection b + sqrt(b^2 - c)
-    exceeds |w| + r by at most ~5e-8 relative (r = 0: the cancellation in b^2 - c under
-    the root; less for r > 0); FAR_SLACK is 20 times that. A tangent segment's hit
-    t = cross(d, e) / cross(u, e) is as accurate only where P keeps away from the
-    segment's line (a ray nearly along the line meets it at a noisy t): with the
-    distance D of P from the line at least 1e-6 (|d| + |e|), a ray that meets the
-    segment has |cross(u, e)| >= ~D |e| / (|d| + |e|), so t errs by < 1e-9 relative and
-    lies within the segment's ends to 1e-9 |e|; otherwise no bound (inf)."""
+    max(fa, fb). In floats, a disk's far intersection b + sqrt(b^2 - c) exceeds |w| + r
+    by at most ~5e-8 relative (r = 0: the cancellation in b^2 - c under the root; less
+    for r > 0); FAR_SLACK is 20 times that. A tangent segment's hit t = cross(d, e) /
+    cross(u, e) is as accurate only where P keeps away from the segment's line (a ray
+    nearly along the line meets it at a noisy t): with the distance D of P from the line
+    at least 1e-6 (|d| + |e|) (tested on squares: cross^2 >= 2e-12 |e|^2 (|d|^2 + |e|^2)
+    implies it), a ray that meets the segment has |cross(u, e)| >= ~D |e| / (|d| + |e|),
+    so t errs by < 1e-9 relative and lies within the segment's ends to 1e-9 |e|;
+    otherwise no bound (inf)."""
     if tang:
         for k in range(2):
             q0x, q0y = tx[4 * k], tx[4 * k + 1]
             ex, ey = tx[4 * k + 2] - q0x, tx[4 * k + 3] - q0y
             dx, dy = q0x - px, q0y - py
-            le = math.hypot(ex, ey)
-            if abs(dx * ey - dy * ex) < 1e-6 * le * (math.hypot(dx, dy) + le):
+            cr = dx * ey - dy * ex
+            ee = ex * ex + ey * ey
+            far_line = cr * cr >= 2e-12 * ee * (dx * dx + dy * dy + ee) and ee >= 1e-100
+            if not far_line and (ex != 0.0 or ey != 0.0):  # (e = 0: no ray meets it)
                 return np.inf
-    far = max(math.hypot(ax - px, ay - py) + ra, math.hypot(bx - px, by - py) + rb)
-    return far * (1.0 + FAR_SLACK)
+    return max(fa, fb) * (1.0 + FAR_SLACK)
 
 
 @nb.njit(cache=True)
@@ -199,7 +243,7 @@ def _requirements(ax, ay, ra, bx, by, rb, geo, ub, uc):
     dlo, dhi = span(ax, ay, ra, bx, by, rb, geo)
     i0, i1 = beam_range(dlo, dhi, geo)
     if i1 >= i0:
-        beams_into(ax, ay, ra, bx, by, rb, tang, tx, i0, i1, geo, ub, uc, out, out, np.inf, out)
+        beams_into(ax, ay, ra, bx, by, rb, tang, tx, i0, i1, geo, ub, uc, out)
     return out, False, in_view(dlo, dhi, geo)
 
 

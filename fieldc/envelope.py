@@ -9,7 +9,8 @@ of two Lipschitz bounds) and the first-order hull (fieldc.sweep). The smaller of
 upper bounds of the same quantity is an upper bound.
 
 Compiled with numba; the drivers run cells in parallel on all cores and reduce per group.
-`arm` bundles (link, va, vb, r0, lengths, base) and `geo` the scanner (fieldc.footprint).
+`arm` bundles (link, va, vb, r0, lengths, base, |va| and |vb|) and `geo` the scanner
+(fieldc.footprint).
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ import numba as nb
 import numpy as np
 
 from fieldc import capsule, sweep
-from fieldc.footprint import beam_range, in_view
+from fieldc.footprint import beam_of_angle, beam_range, in_view
 from fieldc.geometry import Beams, Pieces
 
 NONE = capsule.NONE
@@ -36,9 +37,10 @@ def _chord(h: float) -> float:
 
 
 @nb.njit(cache=True, inline="always")
-def _reach_bound(x, y, v_norm, m, jx, jy, own) -> float:
-    """Displacement bound of the point (x, y) of link m (|v| = v_norm from its joint) over
-    the cell, from the actual distances to the joints at the centre pose.
+def _reach_bound(v_norm, m, dj, own) -> float:
+    """Displacement bound of a point X of link m (|v| = v_norm from its joint) over the
+    cell, from the actual distances dj[j] = |X - J_j(c)| (math.hypot) to the joints at
+    the centre pose.
 
     Move the joints one at a time, distal first: turning joint j by at most h_j moves the
     point by at most chord(h_j) * rho_j, where rho_j bounds the distance from joint j to
@@ -48,27 +50,33 @@ def _reach_bound(x, y, v_norm, m, jx, jy, own) -> float:
     """
     d = own[m] * v_norm
     for j in range(m - 1, -1, -1):
-        rho = math.hypot(x - jx[j], y - jy[j]) + d
+        rho = dj[j] + d
         d += own[j] * rho
     return d
 
 
 @nb.njit(cache=True)
+def _sc(n_joints):
+    """The kinematics and hull scratch of one thread: (20, k) (see _kinematics,
+    sweep.zonotope_hull, _cell_requirements)."""
+    return np.zeros((20, max(sweep.scratch_size(n_joints), 4 * n_joints + 2)))
+
+
+@nb.njit(cache=True)
 def _scratch(n_beams, n_pieces, n_joints):
     """Per-thread buffers of _cell_requirements: buf, who, work, sc, cand, piece_c,
-    piece_z, per-piece capsule data (n_pieces, 16) float and (n_pieces, 5) int, the visit
+    piece_z, per-piece capsule data (n_pieces, 17) float and (n_pieces, 7) int, the visit
     order (n_pieces,), and +inf (n_beams,) (see there)."""
-    k = max(sweep.scratch_size(n_joints), 4 * n_joints + 2)
     return (
         np.full(n_beams, NONE),
         np.zeros(n_beams, dtype=np.int64),
         np.zeros((n_pieces, n_joints)),
-        np.zeros((18, k)),
+        _sc(n_joints),
         np.full(n_beams, NONE),
         np.full(n_beams, NONE),
         np.full(n_beams, NONE),
-        np.zeros((n_pieces, 16)),
-        np.zeros((n_pieces, 5), dtype=np.int64),
+        np.zeros((n_pieces, 17)),
+        np.zeros((n_pieces, 7), dtype=np.int64),
         np.zeros(n_pieces, dtype=np.int64),
         np.full(n_beams, np.inf),
     )
@@ -78,13 +86,15 @@ def _scratch(n_beams, n_pieces, n_joints):
 def _kinematics(c, h, bounded, lengths, base, sc, n_joints):
     """Forward kinematics at the centre c and the Lipschitz chord factors; views of sc:
     phi (link angles), jx, jy (joint positions), dcum (D_{m-1}), chords (of H_m), own
-    (of h_m)."""
+    (of h_m), cs, sn (cos and sin of phi)."""
     phi = sc[5, :n_joints]
     dcum = sc[5, n_joints : 2 * n_joints + 1]
     chords = sc[5, 2 * n_joints + 1 : 3 * n_joints + 1]
     own = sc[5, 3 * n_joints + 1 : 4 * n_joints + 1]
     jx = sc[6, : n_joints + 1]
     jy = sc[6, n_joints + 1 : 2 * n_joints + 2]
+    cs = sc[9, 8 : 8 + n_joints]
+    sn = sc[9, 8 + n_joints : 8 + 2 * n_joints]
     jx[0], jy[0] = base[0], base[1]
     acc = 0.0
     hacc = 0.0
@@ -92,37 +102,56 @@ def _kinematics(c, h, bounded, lengths, base, sc, n_joints):
     for m in range(n_joints):
         acc += c[m]
         phi[m] = acc
-        jx[m + 1] = jx[m] + lengths[m] * math.cos(acc)
-        jy[m + 1] = jy[m] + lengths[m] * math.sin(acc)
+        cs[m] = math.cos(acc)
+        sn[m] = math.sin(acc)
+        jx[m + 1] = jx[m] + lengths[m] * cs[m]
+        jy[m + 1] = jy[m] + lengths[m] * sn[m]
         hacc += h[m]
         chords[m] = _chord(hacc) if bounded else 0.0
         own[m] = _chord(h[m]) if bounded else 0.0
         dcum[m + 1] = dcum[m] + lengths[m] * chords[m]
-    return phi, jx, jy, dcum, chords, own
+    return phi, jx, jy, dcum, chords, own, cs, sn
 
 
 @nb.njit(cache=True)
-def piece_capsule(s, h, bounded, arm, phi, jx, jy, dcum, chords, own):
-    """Piece s at the centre pose and its capsule radii over the cell:
+def piece_capsule(s, h, bounded, arm, kin, sc):
+    """Piece s at the centre pose (kin: _kinematics) and its capsule radii over the cell:
     (ax, ay, ra, bx, by, rb). Two valid Lipschitz radii; one of them for both ends keeps
-    the radius along the piece below the interpolation of its ends (both are convex)."""
-    link, va, vb, r0 = arm[0], arm[1], arm[2], arm[3]
+    the radius along the piece below the interpolation of its ends (both are convex).
+    Bounded: sc[18, j], sc[19, j] = |A - J_j|, |B - J_j| for the joints j <= link[s]."""
+    link, r0, norms = arm[0], arm[3], arm[6]
+    va, vb = arm[1], arm[2]
+    _, jx, jy, dcum, chords, own, cos_, sin_ = kin
     m = link[s]
-    cs, sn = math.cos(phi[m]), math.sin(phi[m])
+    cs, sn = cos_[m], sin_[m]
     ax = jx[m] + cs * va[s, 0] - sn * va[s, 1]
     ay = jy[m] + sn * va[s, 0] + cs * va[s, 1]
     bx = jx[m] + cs * vb[s, 0] - sn * vb[s, 1]
     by = jy[m] + sn * vb[s, 0] + cs * vb[s, 1]
-    na = math.hypot(va[s, 0], va[s, 1])
-    nb2 = math.hypot(vb[s, 0], vb[s, 1])
+    na = norms[s, 0]
+    nb2 = norms[s, 1]
     ra = r0[s] + dcum[m] + na * chords[m]
     rb = r0[s] + dcum[m] + nb2 * chords[m]
     if bounded:
-        da = _reach_bound(ax, ay, na, m, jx, jy, own)
-        db = _reach_bound(bx, by, nb2, m, jx, jy, own)
+        ha, hb = sc[18], sc[19]
+        for j in range(m + 1):
+            ha[j] = math.hypot(ax - jx[j], ay - jy[j])
+            hb[j] = math.hypot(bx - jx[j], by - jy[j])
+        da = _reach_bound(na, m, ha, own)
+        db = _reach_bound(nb2, m, hb, own)
         if max(da, db) < max(ra, rb) - r0[s]:
             ra, rb = r0[s] + da, r0[s] + db
     return ax, ay, ra, bx, by, rb
+
+
+@nb.njit(cache=True)
+def _norms(va, vb):
+    """|va|, |vb| of each piece (math.hypot): (n_pieces, 2)."""
+    out = np.empty((va.shape[0], 2))
+    for s in range(va.shape[0]):
+        out[s, 0] = math.hypot(va[s, 0], va[s, 1])
+        out[s, 1] = math.hypot(vb[s, 0], vb[s, 1])
+    return out
 
 
 @nb.njit(cache=True)
@@ -143,45 +172,58 @@ def _cell_requirements(c, h, bounded, arm, geo, ub, uc, scratch, enough):
     stays below what earlier pieces wrote (capsule.far_bound) cannot change buf or who
     and is not computed, unless its capsule value could still decide `enough`."""
     buf, who, work, sc, cand, piece_c, piece_z, pdat, pint, order, always = scratch
-    link, va, vb, r0, lengths, base = arm
+    link, va, vb, r0, lengths, base, norms = arm
     n_joints = len(lengths)
     n_pieces = link.shape[0]
-    phi, jx, jy, dcum, chords, own = _kinematics(c, h, bounded, lengths, base, sc, n_joints)
+    kin = _kinematics(c, h, bounded, lengths, base, sc, n_joints)
+    jx, jy = kin[1], kin[2]
     px, py = geo[0], geo[1]
     lo_all, hi_all = geo[4], -1
     status = 0
     near = np.inf
     hx, hy = sc[7], sc[8]
-    limit = enough if bounded else always
-    # the capsules: status-free geometry, far bounds, visit order (insertion sort)
+    ha, hb = sc[18], sc[19]
+    # the capsules: their geometry, far bounds and the visit order (insertion sort)
     for s in range(n_pieces):
         m = link[s]
-        ax, ay, ra, bx, by, rb = piece_capsule(s, h, bounded, arm, phi, jx, jy, dcum, chords, own)
+        ax, ay, ra, bx, by, rb = piece_capsule(s, h, bounded, arm, kin, sc)
         if bounded:
             for j in range(n_joints):
                 work[s, j] = 0.0
                 if j <= m:
-                    work[s, j] = h[j] * max(
-                        math.hypot(ax - jx[j], ay - jy[j]), math.hypot(bx - jx[j], by - jy[j])
-                    )
+                    work[s, j] = h[j] * max(ha[j], hb[j])
         d = pdat[s]
         d[0], d[1], d[2], d[3], d[4], d[5] = ax, ay, ra, bx, by, rb
         tx = d[6:14]
         # bound 1: the tapered capsule (exact geometry when not bounded)
-        tang, inside, dist = capsule.setup(ax, ay, ra, bx, by, rb, px, py, tx)
+        wax, way, wbx, wby = ax - px, ay - py, bx - px, by - py
+        da, db = math.hypot(wax, way), math.hypot(wbx, wby)
+        tang, inside, dist = capsule.setup_at(ax, ay, ra, bx, by, rb, px, py, tx, da, db)
         near = min(near, dist)
         caps_ok = not inside
         ci0, ci1 = 0, -1
+        ia, ib = -10, -10
         far = np.inf
         if caps_ok:
-            dlo, dhi = capsule.span(ax, ay, ra, bx, by, rb, geo)
+            aa, ab = math.atan2(way, wax), math.atan2(wby, wbx)
+            dlo, dhi = capsule.span_at(ra, rb, da, db, aa, ab, geo)
             caps_ok = in_view(dlo, dhi, geo)
             ci0, ci1 = beam_range(dlo, dhi, geo)
             if caps_ok:
-                far = capsule.far_bound(ax, ay, ra, bx, by, rb, tang, tx, px, py)
-        d[14] = far
+                far = capsule.far_bound(da + ra, db + rb, tang, tx, px, py)
+                ia = beam_of_angle(aa, geo) if (ax != px or ay != py) else -10
+                ib = beam_of_angle(ab, geo) if (bx != px or by != py) else -10
+        if not bounded:  # the exact pose's status and range need no hull
+            if not caps_ok:
+                status |= FOV_OUT
+                if inside:
+                    status |= INSIDE
+            elif ci1 >= ci0:
+                lo_all = min(lo_all, ci0)
+                hi_all = max(hi_all, ci1)
+        d[14], d[15], d[16] = far, da + ra, db + rb
         q = pint[s]
-        q[0], q[1], q[2], q[3], q[4] = tang, inside, caps_ok, ci0, ci1
+        q[0], q[1], q[2], q[3], q[4], q[5], q[6] = tang, inside, caps_ok, ci0, ci1, ia, ib
         k = s
         while k > 0 and pdat[order[k - 1], 14] < far:
             order[k] = order[k - 1]
@@ -189,33 +231,39 @@ def _cell_requirements(c, h, bounded, arm, geo, ub, uc, scratch, enough):
         order[k] = s
     for o in range(n_pieces):
         s = order[o]
-        m = link[s]
         d = pdat[s]
-        ax, ay, ra, bx, by, rb, far = d[0], d[1], d[2], d[3], d[4], d[5], d[14]
+        ax, ay, ra, bx, by, rb = d[0], d[1], d[2], d[3], d[4], d[5]
+        far, fa, fb = d[14], d[15], d[16]
         tx = d[6:14]
         q = pint[s]
         tang, inside, caps_ok, ci0, ci1 = q[0] != 0, q[1] != 0, q[2] != 0, q[3], q[4]
+        ia, ib = q[5], q[6]
+        if not bounded:
+            if caps_ok:
+                capsule.beams_at(ax, ay, ra, bx, by, rb, tang, tx, ci0, ci1, geo, ub, uc, ia,
+                                 ib, fa, fb, far, always, buf, buf, who, s, True)  # fmt: skip
+            continue
+        m = link[s]
         # the capsule's values first: enough on its own where it already passes
         caps_done = False
         easy = False
-        if bounded and caps_ok and ci1 >= ci0:
-            capsule.beams_into(ax, ay, ra, bx, by, rb, tang, tx, ci0, ci1, geo, ub, uc, piece_c,
-                               buf, far, limit)  # fmt: skip
+        if caps_ok and ci1 >= ci0:
+            capsule.beams_at(ax, ay, ra, bx, by, rb, tang, tx, ci0, ci1, geo, ub, uc, ia, ib,
+                             fa, fb, far, enough, buf, piece_c, who, s, False)  # fmt: skip
             caps_done = True
             easy = True
             for i in range(ci0, ci1 + 1):
                 if piece_c[i] > enough[i]:
                     easy = False
                     break
-        # bound 2: the first-order hull (cells only)
+        # bound 2: the first-order hull
         zono_ok = False
         z_inside = False
         nh, rz = 0, 0.0
         zi0, zi1 = 0, -1
-        if bounded and not easy:
-            na = math.hypot(va[s, 0], va[s, 1])
-            nb2 = math.hypot(vb[s, 0], vb[s, 1])
-            nh, e = sweep.zonotope_hull(ax, ay, bx, by, na, nb2, m, jx, jy, h, lengths, sc, hx, hy)
+        if not easy:
+            nh, e = sweep.zonotope_hull(ax, ay, bx, by, norms[s, 0], norms[s, 1], m, jx, jy, h,
+                                        lengths, sc, hx, hy)  # fmt: skip
             rz = r0[s] + e
             z_inside = sweep.hull_contains(px, py, hx, hy, nh, rz)
             if not z_inside:
@@ -224,7 +272,7 @@ def _cell_requirements(c, h, bounded, arm, geo, ub, uc, scratch, enough):
                 zi0, zi1 = beam_range(dlo, dhi, geo)
         if not caps_ok and not zono_ok:
             status |= FOV_OUT
-            if inside and (z_inside or not bounded):
+            if inside and z_inside:
                 status |= INSIDE
             continue
         if caps_ok and zono_ok:
@@ -237,8 +285,8 @@ def _cell_requirements(c, h, bounded, arm, geo, ub, uc, scratch, enough):
             lo_all = min(lo_all, i0)
             hi_all = max(hi_all, i1)
         if caps_ok and not caps_done and i1 >= i0:
-            capsule.beams_into(ax, ay, ra, bx, by, rb, tang, tx, i0, i1, geo, ub, uc, piece_c,
-                               buf, far, limit)  # fmt: skip
+            capsule.beams_at(ax, ay, ra, bx, by, rb, tang, tx, i0, i1, geo, ub, uc, ia, ib, fa,
+                             fb, far, enough, buf, piece_c, who, s, False)  # fmt: skip
         if zono_ok:
             # far bounds the piece's values min(capsule, hull) where the capsule is in view
             sweep.hull_beams_into(hx, hy, nh, rz, i0, i1, geo, ub, uc, cand, piece_z, sc[10:18],
@@ -429,16 +477,12 @@ def _reached(centres, arm, geo, n_chunks):
     marks = np.zeros((n_chunks, n_beams), dtype=np.bool_)
     zero = np.zeros(n_joints)
     for t in nb.prange(n_chunks):
-        sc = _scratch(n_beams, n_pieces, n_joints)[3]
-        tx = sc[9, :8]  # (_cell_requirements keeps its tangents per piece)
+        sc = _sc(n_joints)
+        tx = sc[9, :8]
         for k in range(t * n // n_chunks, (t + 1) * n // n_chunks):
-            phi, jx, jy, dcum, chords, own = _kinematics(
-                centres[k], zero, False, arm[4], arm[5], sc, n_joints
-            )
+            kin = _kinematics(centres[k], zero, False, arm[4], arm[5], sc, n_joints)
             for s in range(n_pieces):
-                ax, ay, ra, bx, by, rb = piece_capsule(
-                    s, zero, False, arm, phi, jx, jy, dcum, chords, own
-                )
+                ax, ay, ra, bx, by, rb = piece_capsule(s, zero, False, arm, kin, sc)
                 _, inside, _ = capsule.setup(ax, ay, ra, bx, by, rb, geo[0], geo[1], tx)
                 if inside:
                     continue
@@ -491,6 +535,7 @@ class Kernel:
             pieces.r0_m,
             np.ascontiguousarray(lengths_m, dtype=np.float64),
             np.asarray(base_m, dtype=np.float64),
+            _norms(pieces.va_m, pieces.vb_m),
         )
         self.geo, self.ub, self.uc = geo_of(beams)
 
@@ -578,23 +623,22 @@ class Kernel:
 @nb.njit(cache=True)
 def _capsules(c, h, arm):
     n_joints = len(arm[4])
-    sc = np.zeros((10, max(sweep.scratch_size(n_joints), 4 * n_joints + 2)))
-    phi, jx, jy, dcum, chords, own = _kinematics(c, h, True, arm[4], arm[5], sc, n_joints)
+    sc = _sc(n_joints)
+    kin = _kinematics(c, h, True, arm[4], arm[5], sc, n_joints)
     out = np.empty((arm[0].shape[0], 6))
     for s in range(arm[0].shape[0]):
-        out[s] = piece_capsule(s, h, True, arm, phi, jx, jy, dcum, chords, own)
+        out[s] = piece_capsule(s, h, True, arm, kin, sc)
     return out
 
 
 @nb.njit(cache=True)
 def _hull(c, h, arm, s):
     n_joints = len(arm[4])
-    sc = np.zeros((10, max(sweep.scratch_size(n_joints), 4 * n_joints + 2)))
-    phi, jx, jy, dcum, chords, own = _kinematics(c, h, True, arm[4], arm[5], sc, n_joints)
-    ax, ay, _, bx, by, _ = piece_capsule(s, h, True, arm, phi, jx, jy, dcum, chords, own)
-    link, va, vb, r0 = arm[0], arm[1], arm[2], arm[3]
-    na = math.hypot(va[s, 0], va[s, 1])
-    nb2 = math.hypot(vb[s, 0], vb[s, 1])
+    sc = _sc(n_joints)
+    kin = _kinematics(c, h, True, arm[4], arm[5], sc, n_joints)
+    ax, ay, _, bx, by, _ = piece_capsule(s, h, True, arm, kin, sc)
+    link, r0, norms = arm[0], arm[3], arm[6]
     hx, hy = sc[7].copy(), sc[8].copy()
-    nh, e = sweep.zonotope_hull(ax, ay, bx, by, na, nb2, link[s], jx, jy, h, arm[4], sc, hx, hy)
+    nh, e = sweep.zonotope_hull(ax, ay, bx, by, norms[s, 0], norms[s, 1], link[s], kin[1], kin[2],
+                                h, arm[4], sc, hx, hy)  # fmt: skip
     return hx, hy, nh, r0[s] + e

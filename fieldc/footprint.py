@@ -50,7 +50,14 @@ def device_span(alpha0, lo, hi, geo):
 @nb.njit(cache=True, inline="always")
 def beam_of_point(x, y, geo) -> int:
     """The beam whose wedge holds the direction of (x, y) from P (may be out of range)."""
-    a = (math.atan2(y - geo[1], x - geo[0]) - geo[5]) * geo[6]
+    return beam_of_angle(math.atan2(y - geo[1], x - geo[0]), geo)
+
+
+@nb.njit(cache=True, inline="always")
+def beam_of_angle(alpha, geo) -> int:
+    """The beam whose wedge holds the plane angle alpha (radians) seen from P:
+    beam_of_point for alpha = atan2(y - py, x - px)."""
+    a = (alpha - geo[5]) * geo[6]
     rel = a - mid_angle(geo)
     a += wrap(rel) - rel
     return int(math.floor((a - geo[2]) / geo[3] + 0.5))
