@@ -57,9 +57,9 @@ def _reach_bound(v_norm, m, dj, own) -> float:
 
 @nb.njit(cache=True)
 def _sc(n_joints):
-    """The kinematics and hull scratch of one thread: (20, k) (see _kinematics,
+    """The kinematics and hull scratch of one thread: (22, k) (see _kinematics,
     sweep.zonotope_hull, _cell_requirements)."""
-    return np.zeros((20, max(sweep.scratch_size(n_joints), 4 * n_joints + 2)))
+    return np.zeros((22, max(sweep.scratch_size(n_joints), 4 * n_joints + 2)))
 
 
 @nb.njit(cache=True)
@@ -243,6 +243,17 @@ def _cell_requirements(c, h, bounded, arm, geo, ub, uc, scratch, enough):
                 capsule.beams_at(ax, ay, ra, bx, by, rb, tang, tx, ci0, ci1, geo, ub, uc, ia,
                                  ib, fa, fb, far, always, buf, buf, who, s, True)  # fmt: skip
             continue
+        if caps_ok and far < np.inf:
+            # below the maximum on every beam of its capsule: those beams are already in
+            # lo..hi (written by earlier pieces), the status needs no hull when the
+            # capsule is in view, so nothing of this piece can change a result
+            below = True
+            for i in range(ci0, ci1 + 1):
+                if not far < buf[i]:
+                    below = False
+                    break
+            if below:
+                continue
         m = link[s]
         # the capsule's values first: enough on its own where it already passes
         caps_done = False
@@ -267,7 +278,7 @@ def _cell_requirements(c, h, bounded, arm, geo, ub, uc, scratch, enough):
             rz = r0[s] + e
             z_inside = sweep.hull_contains(px, py, hx, hy, nh, rz)
             if not z_inside:
-                dlo, dhi = sweep.hull_span(hx, hy, nh, rz, geo)
+                dlo, dhi = sweep.hull_span(hx, hy, nh, rz, geo, sc[20], sc[21])
                 zono_ok = in_view(dlo, dhi, geo)
                 zi0, zi1 = beam_range(dlo, dhi, geo)
         if not caps_ok and not zono_ok:
@@ -289,8 +300,8 @@ def _cell_requirements(c, h, bounded, arm, geo, ub, uc, scratch, enough):
                              fb, far, enough, buf, piece_c, who, s, False)  # fmt: skip
         if zono_ok:
             # far bounds the piece's values min(capsule, hull) where the capsule is in view
-            sweep.hull_beams_into(hx, hy, nh, rz, i0, i1, geo, ub, uc, cand, piece_z, sc[10:18],
-                                  buf, far)  # fmt: skip
+            sweep.hull_beams_into(hx, hy, nh, rz, sc[20], sc[21], i0, i1, geo, ub, uc, cand,
+                                  piece_z, sc[10:18], buf, far)  # fmt: skip
         # skipped beams hold NONE in piece_c / piece_z, so v = NONE: no change
         for i in range(i0, i1 + 1):
             if caps_ok and zono_ok:

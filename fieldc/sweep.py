@@ -24,7 +24,7 @@ import numba as nb
 import numpy as np
 
 from fieldc.capsule import NONE, disk_far, segment_hit
-from fieldc.footprint import beam_of_point, beam_range, device_span, in_view, wrap
+from fieldc.footprint import beam_of_angle, beam_range, device_span, in_view, wrap
 
 MAX_HULL = 64  # vertices of the hull of two zonotopes with up to 15 generators each
 
@@ -105,6 +105,14 @@ def hull_ray_far(px, py, ux, uy, hx, hy, nh, r) -> float:
     return best
 
 
+@nb.njit(cache=True, inline="always")
+def _within(dx, dy, r, rr) -> bool:
+    """math.hypot(dx, dy) <= r, the root taken only where the square does not decide:
+    rr = r^2 (1 + 1e-9) exceeds the square of every (dx, dy) that passes, by far more
+    than rounding (or inf: always the root)."""
+    return dx * dx + dy * dy <= rr and math.hypot(dx, dy) <= r
+
+
 @nb.njit(cache=True)
 def hull_contains(px, py, hx, hy, nh, r) -> bool:
     """Is P inside the hull dilated by r?"""
@@ -117,28 +125,34 @@ def hull_contains(px, py, hx, hy, nh, r) -> bool:
                 break
         if inside:
             return True
+    rr = r * r * (1.0 + 1e-9) if 1e-100 <= r <= 1e100 else np.inf
     for k in range(nh):
-        if math.hypot(hx[k] - px, hy[k] - py) <= r:
+        if _within(hx[k] - px, hy[k] - py, r, rr):
             return True
         k1 = k + 1 if k + 1 < nh else 0
         sx, sy = hx[k1] - hx[k], hy[k1] - hy[k]
         ll = sx * sx + sy * sy
         if ll > 0.0:
             t = min(1.0, max(0.0, ((px - hx[k]) * sx + (py - hy[k]) * sy) / ll))
-            if math.hypot(hx[k] + t * sx - px, hy[k] + t * sy - py) <= r:
+            if _within(hx[k] + t * sx - px, hy[k] + t * sy - py, r, rr):
                 return True
     return False
 
 
 @nb.njit(cache=True)
-def hull_span(hx, hy, nh, r, geo):
-    """Device-angle interval of the dilated hull seen from P (P outside it)."""
+def hull_span(hx, hy, nh, r, geo, dk, ak):
+    """Device-angle interval of the dilated hull seen from P (P outside it); each
+    vertex's distance from P and plane angle seen from it (math.hypot, math.atan2) into
+    dk, ak (hull_beams_into takes them)."""
     px, py = geo[0], geo[1]
-    a0 = math.atan2(hy[0] - py, hx[0] - px)
+    for k in range(nh):
+        dk[k] = math.hypot(hx[k] - px, hy[k] - py)
+        ak[k] = math.atan2(hy[k] - py, hx[k] - px)
+    a0 = ak[0]
     lo, hi = 0.0, 0.0
     for k in range(nh):
-        bk = math.asin(min(1.0, r / math.hypot(hx[k] - px, hy[k] - py)))
-        rel = wrap(math.atan2(hy[k] - py, hx[k] - px) - a0)
+        bk = math.asin(min(1.0, r / dk[k]))
+        rel = wrap(ak[k] - a0)
         if k == 0 or rel - bk < lo:
             lo = rel - bk
         if k == 0 or rel + bk > hi:
@@ -147,22 +161,21 @@ def hull_span(hx, hy, nh, r, geo):
 
 
 @nb.njit(cache=True)
-def hull_beams_into(hx, hy, nh, r, i0, i1, geo, ub, uc, cand, out, tab, buf, bound):
+def hull_beams_into(hx, hy, nh, r, dk, ak, i0, i1, geo, ub, uc, cand, out, tab, buf, bound):
     """out[i] = the dilated hull's largest distance from P within beam i's footprint for
     i0 <= i <= i1 (NONE where it misses), except where bound < buf[i] ((n_beams,)):
-    those beams keep their value (pass bound = inf for all). cand: (n_beams,) all NONE
-    on entry and exit.
+    those beams keep their value (pass bound = inf for all). dk, ak: as hull_span gives
+    them. cand: (n_beams,) all NONE on entry and exit.
     Per ray as hull_ray_far, with the terms of every vertex disk and offset edge that do
     not depend on the ray computed once into tab ((8, >= nh) scratch)."""
     px, py = geo[0], geo[1]
     _hull_table(px, py, hx, hy, nh, r, tab)
     if geo[7]:
         for k in range(nh):
-            dk = math.hypot(hx[k] - px, hy[k] - py)
-            if dk > 0.0:
-                ik = beam_of_point(hx[k], hy[k], geo)
-                if i0 <= ik <= i1 and dk + r > cand[ik]:
-                    cand[ik] = dk + r
+            if dk[k] > 0.0:
+                ik = beam_of_angle(ak[k], geo)
+                if i0 <= ik <= i1 and dk[k] + r > cand[ik]:
+                    cand[ik] = dk[k] + r
         prev = NONE
         have = -1  # the boundary ray prev holds
         for i in range(i0, i1 + 1):
@@ -269,11 +282,12 @@ def _requirements(x, y, r, geo, ub, uc):
     nh = _chain(x.copy(), y.copy(), len(x), hx, hy)
     if hull_contains(geo[0], geo[1], hx, hy, nh, r):
         return out, True, False
-    dlo, dhi = hull_span(hx, hy, nh, r, geo)
+    dk, ak = np.empty(nh), np.empty(nh)
+    dlo, dhi = hull_span(hx, hy, nh, r, geo, dk, ak)
     i0, i1 = beam_range(dlo, dhi, geo)
     if i1 >= i0:
         tab = np.empty((8, max(nh, 1)))
-        hull_beams_into(hx, hy, nh, r, i0, i1, geo, ub, uc, cand, out, tab, out, np.inf)
+        hull_beams_into(hx, hy, nh, r, dk, ak, i0, i1, geo, ub, uc, cand, out, tab, out, np.inf)
     return out, False, in_view(dlo, dhi, geo)
 
 
