@@ -68,12 +68,13 @@ def setup(ax, ay, ra, bx, by, rb, px, py, tx):
     P to S (0 inside))."""
     da = math.hypot(ax - px, ay - py)
     db = math.hypot(bx - px, by - py)
-    return setup_at(ax, ay, ra, bx, by, rb, px, py, tx, da, db)
+    return setup_at(ax, ay, ra, bx, by, rb, px, py, tx, da, db, True)
 
 
 @nb.njit(cache=True)
-def setup_at(ax, ay, ra, bx, by, rb, px, py, tx, da, db):
-    """setup with da = math.hypot(ax - px, ay - py), db likewise for B, given."""
+def setup_at(ax, ay, ra, bx, by, rb, px, py, tx, da, db, want_dist):
+    """setup with da = math.hypot(ax - px, ay - py), db likewise for B, given; the
+    distance only if want_dist (else inf: the tangents and `inside` do not need it)."""
     ex, ey = bx - ax, by - ay
     d = math.hypot(ex, ey)
     tang = d > abs(ra - rb) and d > 0.0
@@ -92,10 +93,12 @@ def setup_at(ax, ay, ra, bx, by, rb, px, py, tx, da, db):
             tx[4 * k + 3] = by + rb * ny
     dist = min(da - ra, db - rb)
     inside = dist <= 0.0
+    if not want_dist:
+        dist = np.inf
     if tang:
         pos = 0
         neg = 0
-        for k in range(2):
+        for k in range(2 if want_dist else 0):
             q0x, q0y, q1x, q1y = tx[4 * k], tx[4 * k + 1], tx[4 * k + 2], tx[4 * k + 3]
             sx, sy = q1x - q0x, q1y - q0y
             ll = sx * sx + sy * sy

@@ -155,7 +155,7 @@ def _norms(va, vb):
 
 
 @nb.njit(cache=True)
-def _cell_requirements(c, h, bounded, arm, geo, ub, uc, scratch, enough):
+def _cell_requirements(c, h, bounded, arm, geo, ub, uc, scratch, enough, want_near):
     """Requirements of one cell (bounded) or pose (not bounded) into buf (n_beams,),
     NONE where nothing; who[i] = the piece that set buf[i] (the first in piece order
     among equal values); work[s, j] = joint j's share of piece s's displacement. buf,
@@ -165,7 +165,7 @@ def _cell_requirements(c, h, bounded, arm, geo, ub, uc, scratch, enough):
     skips the (costlier) hull bound; the cell's acceptance against lower + tolerance
     cannot change by it (pass -inf everywhere to always take the smaller bound).
     Returns (lo, hi, status, near): the beam range written, status bits, and the
-    nearest distance from P to any piece.
+    nearest distance from P to any piece (inf unless want_near).
 
     The pieces are visited farthest capsule first (the order changes no result: max and
     min are exact, ties go to the lower piece); a beam where a piece's capsule provably
@@ -198,7 +198,8 @@ def _cell_requirements(c, h, bounded, arm, geo, ub, uc, scratch, enough):
         # bound 1: the tapered capsule (exact geometry when not bounded)
         wax, way, wbx, wby = ax - px, ay - py, bx - px, by - py
         da, db = math.hypot(wax, way), math.hypot(wbx, wby)
-        tang, inside, dist = capsule.setup_at(ax, ay, ra, bx, by, rb, px, py, tx, da, db)
+        tang, inside, dist = capsule.setup_at(ax, ay, ra, bx, by, rb, px, py, tx, da, db,
+                                              want_near)  # fmt: skip
         near = min(near, dist)
         caps_ok = not inside
         ci0, ci1 = 0, -1
@@ -348,7 +349,7 @@ def _exact_pass(centres, group, n_groups, arm, geo, ub, uc, n_chunks):
         buf = scratch[0]
         for k in range(t * n // n_chunks, (t + 1) * n // n_chunks):
             lo, hi, st, nr = _cell_requirements(
-                centres[k], zero, False, arm, geo, ub, uc, scratch, never
+                centres[k], zero, False, arm, geo, ub, uc, scratch, never, True
             )
             status[k] = st
             near[k] = nr
@@ -380,7 +381,7 @@ def _exact_cells(centres, arm, geo, ub, uc, n_chunks):
         buf = scratch[0]
         for k in range(t * n // n_chunks, (t + 1) * n // n_chunks):
             lo, hi, st, _ = _cell_requirements(
-                centres[k], zero, False, arm, geo, ub, uc, scratch, never
+                centres[k], zero, False, arm, geo, ub, uc, scratch, never, False
             )
             status[k] = st
             for i in range(lo, hi + 1):
@@ -409,7 +410,7 @@ def _exact_mm(centres, arm, geo, ub, uc, col_of, error_m, limit, out, n_chunks):
             row = out[k]
             row[:] = 0
             lo, hi, st, _ = _cell_requirements(
-                centres[k], zero, False, arm, geo, ub, uc, scratch, never
+                centres[k], zero, False, arm, geo, ub, uc, scratch, never, False
             )
             status[t] |= st
             for i in range(lo, hi + 1):
@@ -453,7 +454,7 @@ def _bounded_pass(centres, halves, group, n_groups, lower, tol, accept_all, arm,
         moves = np.empty(n_pieces)
         for k in range(t * n // n_chunks, (t + 1) * n // n_chunks):
             lo, hi, st, _ = _cell_requirements(centres[k], halves[k], True, arm, geo, ub, uc,
-                                               scratch, enough[group[k]])  # fmt: skip
+                                               scratch, enough[group[k]], False)  # fmt: skip
             status[k] = st
             g = group[k]
             for s in range(n_pieces):
@@ -611,7 +612,8 @@ class Kernel:
         h = self._rad(np.atleast_2d(half_deg))[0]
         scratch = _scratch(self.geo[4], len(self.pieces.link), len(c))
         never = np.full(self.geo[4], -np.inf)
-        _cell_requirements(c, h, bounded, self.arm, self.geo, self.ub, self.uc, scratch, never)
+        _cell_requirements(c, h, bounded, self.arm, self.geo, self.ub, self.uc, scratch, never,
+                           False)  # fmt: skip
         return scratch[0].copy()
 
     def capsules(self, centre_deg, half_deg) -> np.ndarray:

@@ -90,7 +90,7 @@ def _each_cell(centres, halves, bounded, arm, geo, ub, uc, enough):
     near = np.empty(n)
     for k in range(n):
         lo, hi, st, nr = envelope._cell_requirements(centres[k], halves[k], bounded, arm, geo,
-                                                     ub, uc, scratch, enough[k])  # fmt: skip
+                                                     ub, uc, scratch, enough[k], True)  # fmt: skip
         out_buf[k] = buf
         out_who[k] = who
         out_work[k] = work
