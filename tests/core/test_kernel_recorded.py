@@ -144,10 +144,13 @@ def results() -> dict[str, np.ndarray]:
         out[f"{name}/exact_mm/out"] = _digest(mm)
         out[f"{name}/exact_mm/flags"] = np.array([st_all, int(outside)])
         out[f"{name}/reached"] = kernel.reached_beams(poses)
-        for tol, accept in ((0.02, False), (0.0, False), (0.02, True)):
-            res = kernel.bounded(centres, halves, groups, lower, tol, accept)
+        # refine's rounds, its last round, and the mount search's lower = +inf
+        for low, tol, accept in ((lower, 0.02, False), (lower, 0.0, False), (lower, 0.02, True),
+                                 (np.full_like(lower, np.inf), 0.0, False)):  # fmt: skip
+            res = kernel.bounded(centres, halves, groups, low, tol, accept)
+            tag = f"{'inf/' if np.isinf(low).all() else ''}{tol}/{accept}"
             for key, arr in zip(("fields", "reject", "split", "status"), res, strict=True):
-                out[f"{name}/bounded/{tol}/{accept}/{key}"] = np.asarray(arr)
+                out[f"{name}/bounded/{tag}/{key}"] = np.asarray(arr)
     return out
 
 
