@@ -106,3 +106,41 @@ def test_far_point_of_disk_inside_a_wedge_counts():
     got, _, _ = capsule.requirements((5.0, 0.0), 0.01, (5.0, 0.0), 0.01, beams)
     i = int(np.argmax(got))
     assert math.isclose(got[i], 5.01, abs_tol=1e-12)
+
+
+def _far_bound(a, ra, b, rb, pos) -> float:
+    """capsule.far_bound of the capsule seen from pos, as the envelope kernel takes it."""
+    tx = np.zeros(8)
+    tang, _, _ = capsule.setup(a[0], a[1], ra, b[0], b[1], rb, pos[0], pos[1], tx)
+    fa = math.hypot(a[0] - pos[0], a[1] - pos[1]) + ra
+    fb = math.hypot(b[0] - pos[0], b[1] - pos[1]) + rb
+    return capsule.far_bound(fa, fb, tang, tx, pos[0], pos[1])
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.tuples(coord, coord), radius, st.tuples(coord, coord), radius, scanner_setups(),
+       st.booleans(), st.booleans(), st.floats(1.05, 3.0))  # fmt: skip
+# P on the line of a tangent segment, beyond its end (rays along it meet it at noisy t)
+@example((1.0, 0.0), 0.0, (3.0, 0.0), 0.0, ((0.0, 0.0), 0.0, False, (-45.0, 225.0, 0.5)),
+         True, True, 1.5)  # fmt: skip
+@example((1.0, 0.3), 0.3, (4.0, 0.1), 0.1, ((0.0, 0.0), 0.0, False, (-45.0, 225.0, 0.5)),
+         True, False, 1.5)  # fmt: skip
+def test_far_bound_is_above_every_beam_value(a, ra, b, rb, setup, wedge, on_line, beyond):
+    """No beam's value (wedge or ray, as beams_into computes it) exceeds far_bound: the
+    kernel skips a beam on that promise. Half the cases put P on the line of a tangent
+    segment, beyond its end, where far_bound must give up (inf) or still hold."""
+    pos, rot, mirrored, (start, end, res) = setup
+    if on_line:
+        tx = np.zeros(8)
+        tang, _, _ = capsule.setup(a[0], a[1], ra, b[0], b[1], rb, 1e3, 1e3, tx)
+        assume(tang)
+        pos = (tx[0] + beyond * (tx[2] - tx[0]), tx[1] + beyond * (tx[3] - tx[1]))
+    beams = make_beams(pos, rot, mirrored, start, end, res, wedge=wedge)
+    got, inside, _ = capsule.requirements(a, ra, b, rb, beams)
+    assume(not inside)
+    bound = _far_bound(a, ra, b, rb, pos)
+    assert np.all(got <= bound)
+    exact_far = max(math.dist(a, pos) + ra, math.dist(b, pos) + rb)
+    assert bound == math.inf or bound <= exact_far * (1 + 2e-6)
+    if on_line:  # exactly on the line: no bound is claimed
+        assert bound == math.inf or got.max() <= exact_far
