@@ -129,11 +129,10 @@ def test_ctrl_c_exits_130_and_leaves_the_old_folder(tmp_path: Path, tiny: Path):
     out.mkdir()
     (out / "ranking.json").write_text('{"format": "fieldc.mounts/1"}')  # an earlier search
     slow = tmp_path / "slow.yaml"
-    # both joints finer: well over 8 s of search on an idle machine (0.5 deg steps took
-    # under 8 s with the faster kernel), then full builds, so the SIGINT at 8 s lands in
-    # the middle of the search, however fast the machine
-    text = tiny.read_text().replace("step: 20.0", "step: 0.25")
-    slow.write_text(text.replace("step: 30.0", "step: 0.25"))
+    # both joints finer: about 12 s of search on an idle machine, then full builds, so the
+    # SIGINT at 8 s lands in the middle of the search, however fast the machine
+    text = tiny.read_text().replace("step: 20.0", "step: 0.5")
+    slow.write_text(text.replace("step: 30.0", "step: 0.5"))
     proc = subprocess.Popen(
         [FIELDC, "mounts", str(slow), "--workers", "1", "-o", str(out)],
         stderr=subprocess.PIPE, text=True,
