@@ -201,7 +201,15 @@ def rounded_rings_flat(hull, count, rho, rows, segments, flat, offsets) -> None:
 
 @nb.njit(cache=True, inline="always")
 def _rounded_ring(hull, count, rho, q, segments, slots, out, start) -> int:
-    """The corners of hull q dilated by rho[q] into out[start:]; returns how many."""
+    """The corners of hull q dilated by rho[q] into out[start:]; returns how many.
+
+    Along each corner's arc the directions turn by one step each: (cos, sin) of the
+    first is taken once and rotated by the step (cos, sin of the step, once per arc)
+    instead of a sine and cosine per corner. Over at most `segments` steps that drifts
+    by about 1e-14 (radians, and relatively in length), far inside FLOAT_GUARD's 1e-12
+    outward nudge, so every corner still lies outside the arc it circumscribes (tested
+    against the directions taken one by one). Each edge's outward normal angle is taken
+    once (it ends one corner's arc and starts the next one's)."""
     two_pi = 2.0 * math.pi
     k = count[q]
     if k == 1:
@@ -212,20 +220,23 @@ def _rounded_ring(hull, count, rho, q, segments, slots, out, start) -> int:
             out[start + t, 1] = hull[q, 0, 1] + r * math.sin(a)
         return slots
     w = start
+    # outward normals of the edges into and out of corner v (counter-clockwise)
+    a1 = math.atan2(-(hull[q, 0, 0] - hull[q, k - 1, 0]), hull[q, 0, 1] - hull[q, k - 1, 1])
     for v in range(k):
-        prev = (v - 1 + k) % k
         nxt = (v + 1) % k
-        # outward normals of the edges into and out of corner v (counter-clockwise)
-        a0 = math.atan2(-(hull[q, v, 0] - hull[q, prev, 0]), hull[q, v, 1] - hull[q, prev, 1])
+        a0 = a1
         a1 = math.atan2(-(hull[q, nxt, 0] - hull[q, v, 0]), hull[q, nxt, 1] - hull[q, v, 1])
         theta = (a1 - a0) % two_pi
         m = max(1, math.ceil(segments * theta / two_pi))
         step = theta / m
         r = rho[q] / math.cos(0.5 * step) * (1.0 + FLOAT_GUARD) + FLOAT_GUARD
-        for t in range(m):
-            a = a0 + (t + 0.5) * step
-            out[w, 0] = hull[q, v, 0] + r * math.cos(a)
-            out[w, 1] = hull[q, v, 1] + r * math.sin(a)
+        a = a0 + 0.5 * step
+        c, s = math.cos(a), math.sin(a)
+        dc, ds = math.cos(step), math.sin(step)
+        for _ in range(m):
+            out[w, 0] = hull[q, v, 0] + r * c
+            out[w, 1] = hull[q, v, 1] + r * s
+            c, s = c * dc - s * ds, s * dc + c * ds
             w += 1
     return w - start
 

@@ -43,6 +43,50 @@ def test_ragged_polygons_are_shapelys_polygons():
     assert len(polygons(np.empty((0, 5, 2)))) == 0
 
 
+def _ring_by_directions(hull, count, rho, q, segments):
+    """The rounded ring of hull q with every corner's direction taken by its own cosine
+    and sine (the plain route the rotated directions replace)."""
+    k, guard, slots = int(count[q]), 1e-12, segments + hull.shape[1]
+    if k == 1:
+        r = rho[q] / np.cos(np.pi / slots) * (1.0 + guard) + guard
+        a = 2.0 * np.pi * (np.arange(slots) + 0.5) / slots
+        return hull[q, 0] + r * np.stack([np.cos(a), np.sin(a)], axis=1)
+    out = []
+    for v in range(k):
+        p, c, n = hull[q, (v - 1) % k], hull[q, v], hull[q, (v + 1) % k]
+        a0 = np.arctan2(-(c[0] - p[0]), c[1] - p[1])
+        a1 = np.arctan2(-(n[0] - c[0]), n[1] - c[1])
+        theta = (a1 - a0) % (2.0 * np.pi)
+        m = max(1, int(np.ceil(segments * theta / (2.0 * np.pi))))
+        step = theta / m
+        r = rho[q] / np.cos(0.5 * step) * (1.0 + guard) + guard
+        a = a0 + (np.arange(m) + 0.5) * step
+        out.append(c + r * np.stack([np.cos(a), np.sin(a)], axis=1))
+    return np.concatenate(out)
+
+
+@pytest.mark.parametrize("segments", [8, 64])
+def test_rotated_ring_directions_stay_outside_the_rounded_hull(segments):
+    """The rings' directions are rotated step by step along each arc: the corners are
+    those of the plain route to 1e-13, and every edge of the polygon stays at least rho
+    from the hull (the polygon contains the hull dilated by rho)."""
+    rng = np.random.default_rng(11)
+    hull, count = _hulls(rng, 300, 4, 4)
+    rho = rng.uniform(1e-6, 0.3, size=len(count))
+    rho[:10] = 1e-6  # MIN_RADIUS_M: the tightest guard
+    flat = np.empty((len(count) * (segments + hull.shape[1] + 1), 2))
+    offsets = np.empty(len(count) + 1, dtype=np.int64)
+    rounded_rings_flat(hull, count, rho, np.arange(len(count)), segments, flat, offsets)
+    for q in range(len(count)):
+        ring = flat[offsets[q] : offsets[q + 1]]
+        want = _ring_by_directions(hull, count, rho, q, segments)
+        assert len(ring) == len(want) + 1 and np.array_equal(ring[-1], ring[0])
+        assert np.abs(ring[:-1] - want).max() <= 1e-13 * max(1.0, np.abs(want).max())
+        body = shapely.convex_hull(shapely.multipoints(hull[q, : count[q]]))
+        edges = shapely.linestrings(np.stack([ring[:-1], ring[1:]], axis=1))
+        assert (shapely.distance(edges, body) >= rho[q]).all()
+
+
 def test_flat_rings_are_the_padded_rings_without_their_padding():
     rng = np.random.default_rng(4)
     hull, count = _hulls(rng, 300, 4, 4)
