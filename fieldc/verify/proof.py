@@ -9,7 +9,8 @@ failing links' motion bound most, and the halves are checked in turn; a half inh
 the verdicts of the links before the halved joint (they move exactly as before). Down to
 MAX_DEPTH halvings and MAX_SUB_CELLS sub-cells in all; what is still undecided then is
 "not proved". Once a field has a counterexample its other undecided cells are not split
-further.
+further (refuted: fields known to have one beforehand; given as a function, it is asked
+only once the top level is checked, so that the falsification can run beside it).
 
 At the top level each link is checked once per distinct (cells of joints 0..m, field):
 the first links' swept sets depend only on the first joints.
@@ -17,6 +18,7 @@ the first links' swept sets depend only on the first joints.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
 import numba as nb
@@ -70,14 +72,13 @@ def grid_cells(setup: Setup) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 def prove(
     setup: Setup,
-    refuted: set[int] | None = None,
+    refuted: set[int] | Callable[[], Iterable[int]] | None = None,
     max_depth: int = MAX_DEPTH,
     max_sub_cells: int = MAX_SUB_CELLS,
     advance=None,
 ) -> ProofResult:
     s = setup
     build = s.build
-    refuted = set(refuted or ())
     # each cell's box widened by max_speed * latency (Setup.cell_boxes): what it must
     # cover, split as a whole
     field = build.field_of_cell.copy()
@@ -99,6 +100,7 @@ def prove(
     ends_link = np.concatenate([s.pieces.link, s.pieces.link])
     try:
         ok, slack = _top_level(ev, s, cell_id, field)
+        known = set((refuted() if callable(refuted) else refuted) or ())
         if advance:
             advance(1.0)
         done = ok.all(axis=1)
@@ -121,7 +123,7 @@ def prove(
             bad = (excess > EXCESS_EPS_M) | (over > 1e-9)
             for k in np.flatnonzero(bad):
                 counts["cex"] += 1
-                refuted.add(int(f[k]))
+                known.add(int(f[k]))
                 if len(cex) < MAX_REPORTED:
                     cex.append(
                         _pose_report(s, "proof", c[k], int(f[k]), excess[k], beam[k], over[k])
@@ -132,7 +134,7 @@ def prove(
                 slack_min, f[bad], -np.where(np.isfinite(excess[bad]), excess[bad], np.inf)
             )
             keep = ~bad
-            refuted_mask = np.isin(f, list(refuted)) & keep
+            refuted_mask = np.isin(f, list(known)) & keep
             # split the joint that shrinks the failing links' motion bound most
             joints_c = s.chain.frames(c)[0]
             ends = np.concatenate([seg[..., :2], seg[..., 2:]], axis=1)  # (n, E, 2)

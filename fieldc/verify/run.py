@@ -6,8 +6,10 @@
     4. tightness      fieldc.verify.tightness   (DESIGN section 8, informative)
     5. export         fieldc.verify.export      (every export folder: manifest, polygons)
 
-The falsification runs before the proof (it is cheap) so that a field it already refutes
-is not subdivided further by the proof.
+The falsification runs on a thread beside the proof's top level (which does not need it,
+and leaves gaps on the cores it fills); the proof waits for it before it splits any cell,
+so that a field it already refutes is not subdivided further. The numbers are those of
+running the two one after the other.
 """
 
 from __future__ import annotations
@@ -17,13 +19,14 @@ import math
 import os
 import tempfile
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
 from fieldc.progress import QUIET, Progress
 from fieldc.verify.export import check_exports
-from fieldc.verify.falsify import falsify
+from fieldc.verify.falsify import FalsifyResult, falsify
 from fieldc.verify.folder import read_folder
 from fieldc.verify.integrity import check_integrity
 from fieldc.verify.proof import prove
@@ -57,11 +60,19 @@ def verify_build(
         problems.append("proof: skipped: the build's files could not be read as a whole")
     else:
         setup = make_setup(build)
-        t0 = time.monotonic()
-        rng = np.random.default_rng(seed)
-        with progress.stage("falsify") as advance:
-            fal = falsify(setup, samples, rng, advance)
-        details["seconds"]["falsification"] = round(time.monotonic() - t0, 3)
+        details["seconds"]["falsification"] = None  # (the keys in their usual order)
+        with ThreadPoolExecutor(max_workers=1) as side:
+            falsified = side.submit(_falsify_timed, setup, samples, np.random.default_rng(seed))
+            t0 = time.monotonic()
+            with progress.stage("proof", 1.0) as advance:
+                pr = prove(
+                    setup,
+                    refuted=lambda: set(falsified.result()[0].uncovered_fields),
+                    advance=advance,
+                )
+            details["seconds"]["proof"] = round(time.monotonic() - t0, 3)
+            fal, fal_seconds = falsified.result()
+        details["seconds"]["falsification"] = fal_seconds
         details["falsification"] = {
             "tested": fal.tested,
             "uncovered": fal.uncovered,
@@ -69,10 +80,6 @@ def verify_build(
             "max_excess_mm": fal.max_excess_mm,
             "uncovered_fields": list(fal.uncovered_fields),
         }
-        t0 = time.monotonic()
-        with progress.stage("proof", 1.0) as advance:
-            pr = prove(setup, refuted=set(fal.uncovered_fields), advance=advance)
-        details["seconds"]["proof"] = round(time.monotonic() - t0, 3)
         details["proof"] = {
             "status": pr.status,
             "cells": pr.cells,
@@ -116,6 +123,13 @@ def verify_build(
     if warning:
         result.warnings.append(warning)
     return result
+
+
+def _falsify_timed(setup, samples: int, rng: np.random.Generator) -> tuple[FalsifyResult, float]:
+    """falsify and its wall seconds (it runs beside the proof: its own clock)."""
+    t0 = time.monotonic()
+    fal = falsify(setup, samples, rng)
+    return fal, round(time.monotonic() - t0, 3)
 
 
 def _same_sample(setup, samples: int, seed: int) -> np.ndarray:

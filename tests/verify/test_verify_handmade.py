@@ -218,3 +218,76 @@ def test_fallback_field_must_cover_the_whole_box(tmp_path):
     assert code == 3
     assert f"(field {fb}): beam {i}: the arm reaches" in err
     assert made["distances_mm"].shape[0] == 3
+
+
+def test_falsification_beside_the_proof_gives_the_sequential_numbers(tmp_path, monkeypatch):
+    """verify runs the falsification beside the proof's top level and hands its refuted
+    fields over before any cell is split: the proof's numbers are those of the two in
+    turn, the refuted fields do change them (they are not split), and the proof asks for
+    them only after the top level."""
+    from fieldc.verify import proof, run
+    from fieldc.verify.falsify import falsify
+    from fieldc.verify.folder import read_folder
+    from fieldc.verify.integrity import check_integrity
+    from fieldc.verify.setup import make_setup
+
+    handmade(tmp_path / "b")
+    fields = json.loads((tmp_path / "b" / "fields.json").read_text())
+    # field 0 cut by 30 mm (inside the allowance: cells to split) and its largest beam
+    # by 100 mm more (the falsification finds it)
+    row = [max(0, d - 30) if d else 0 for d in fields["fields"][0]["distances_mm"]]
+    row[int(np.argmax(row))] -= 100
+    fields["fields"][0]["distances_mm"] = row
+    data = _json(fields)
+    (tmp_path / "b" / "fields.json").write_bytes(data)
+    cert = json.loads((tmp_path / "b" / "certificate.json").read_text())
+    cert["hashes"]["fields.json"] = "sha256:" + hashlib.sha256(data).hexdigest()
+    (tmp_path / "b" / "certificate.json").write_text(json.dumps(cert))
+
+    _, build = check_integrity(read_folder(tmp_path / "b"))
+    assert build is not None
+    setup = make_setup(build)
+    fal = falsify(setup, 10000, np.random.default_rng(0))
+    assert fal.uncovered_fields == (0,)
+    turn = proof.prove(setup, refuted=set(fal.uncovered_fields))
+    blind = proof.prove(setup)
+    assert (blind.sub_cells, blind.n_not_proved) != (turn.sub_cells, turn.n_not_proved)
+
+    order: list[str] = []
+    top_level = proof._top_level
+
+    def noted_top_level(*args):
+        out = top_level(*args)
+        order.append("top level")
+        return out
+
+    monkeypatch.setattr(proof, "_top_level", noted_top_level)
+    falsify_timed = run._falsify_timed
+
+    def noted_falsify(*args):
+        out = falsify_timed(*args)
+        order.append("falsified")
+        return out
+
+    monkeypatch.setattr(run, "_falsify_timed", noted_falsify)
+    prove = proof.prove
+
+    def noted_prove(setup, refuted, **kw):
+        def asked():
+            order.append("asked")
+            return refuted()
+
+        return prove(setup, refuted=asked, **kw)
+
+    monkeypatch.setattr(run, "prove", noted_prove)
+    result = run.verify_build(tmp_path / "b")
+    assert order.index("top level") < order.index("asked")
+    assert order.index("falsified") < len(order)
+    got = result.details["proof"]
+    assert (got["sub_cells"], got["not_proved"], got["counterexamples"]) == (
+        turn.sub_cells,
+        turn.n_not_proved,
+        turn.n_counterexamples,
+    )
+    assert result.min_slack_mm == list(turn.min_slack_mm)
+    assert result.details["falsification"]["uncovered"] == fal.uncovered
