@@ -78,7 +78,7 @@ def tapered_capsules_m(
 
 
 @nb.njit(cache=True, nogil=True)
-def poly_slack_one(coords, nv, rho, px, py, geo, wedge, units) -> float:
+def poly_slack_one(coords, nv, rho, px, py, geo, wedge, units, arcs) -> float:
     """Radial slack of one polygon (its first nv corners, coords (>= nv, 2)) in the
     field rho (n_beams,): min over its points x in a beam's footprint of rho_i - |x - P|
     (metres); -inf if it leaves the field of view or holds the scanner, +inf if no
@@ -87,6 +87,15 @@ def poly_slack_one(coords, nv, rho, px, py, geo, wedge, units) -> float:
     On a polygon's part in a footprint, |x - P| (convex) peaks at a corner of that part:
     a polygon corner inside, or where a bounding ray crosses an edge; so those points
     are all that is looked at.
+
+    arcs: the polygon is the inner polygon of a rounded hull (fieldc.verify.zonotope:
+    its corners in pairs on the circles of radius rho around the hull's corners, edge 2v
+    the offset of hull edge v, edge 2v + 1 the chord across the next corner's arc), whose
+    disks the caller takes besides. Then only the offset edges' crossings count: every
+    corner lies on a disk and every chord inside one, and a disk's own terms are its
+    largest distances in each footprint (its far point, or where a bounding ray leaves
+    it), at least those of any of its points there. The field-of-view and winding checks
+    stay as they are.
     """
     rot, mirror, start, res, centre, fov_lo, fov_hi = (
         geo[0],
@@ -114,11 +123,11 @@ def poly_slack_one(coords, nv, rho, px, py, geo, wedge, units) -> float:
         u = units[k]
         if u < fov_lo or u > fov_hi:
             return -np.inf
-        if wedge:
+        if wedge and not arcs:
             d = math.hypot(coords[k, 0] - px, coords[k, 1] - py)
             for i in range(max(0, math.ceil(u - 0.5)), min(n - 1, math.floor(u + 0.5)) + 1):
                 slack = min(slack, rho[i] - d)
-    for k in range(nv):
+    for k in range(0, nv, 2 if arcs else 1):
         k1 = (k + 1) % nv
         ax, ay = coords[k, 0] - px, coords[k, 1] - py
         ex, ey = coords[k1, 0] - coords[k, 0], coords[k1, 1] - coords[k, 1]
@@ -201,7 +210,9 @@ def polygon_slack_m(coords, field, radius_m, px, py, geo, wedge):
     out = np.empty(coords.shape[0])
     units = np.empty(n_v + 1)
     for q in range(coords.shape[0]):
-        out[q] = poly_slack_one(coords[q], n_v, radius_m[field[q]], px, py, geo, wedge, units)
+        out[q] = poly_slack_one(
+            coords[q], n_v, radius_m[field[q]], px, py, geo, wedge, units, False
+        )
     return out
 
 

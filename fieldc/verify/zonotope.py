@@ -243,7 +243,10 @@ def _rounded_ring(hull, count, rho, q, segments, slots, out, start) -> int:
 
 @nb.njit(cache=True, nogil=True)
 def rounded_slack_m(hull, count, rho, field, radius_m, px, py, geo, wedge):
-    """Exact radial slack of each hull dilated by rho: (n,) metres."""
+    """Exact radial slack of each hull dilated by rho: (n,) metres. The dilated hull is
+    its corners' disks and the inner polygon through the tangent points; of that polygon
+    only the offset edges are looked at (poly_slack_one with arcs: its corners and
+    chords lie in the disks)."""
     n, cap = hull.shape[0], hull.shape[1]
     out = np.empty(n)
     ring = np.empty((2 * cap, 2))
@@ -264,6 +267,6 @@ def rounded_slack_m(hull, count, rho, field, radius_m, px, py, geo, wedge):
                 ring[w, 0], ring[w, 1] = hull[q, v, 0] + nx, hull[q, v, 1] + ny
                 ring[w + 1, 0], ring[w + 1, 1] = hull[q, nxt, 0] + nx, hull[q, nxt, 1] + ny
                 w += 2
-            s = min(s, poly_slack_one(ring, w, f, px, py, geo, wedge, units))
+            s = min(s, poly_slack_one(ring, w, f, px, py, geo, wedge, units, True))
         out[q] = s
     return out

@@ -263,6 +263,62 @@ def test_rounded_slack_is_the_minimum_over_its_parts():
         assert want - 2e-4 <= got[k] <= want + 1e-9
 
 
+def _rounded_slack_every_term(hull, count, rho, field, radius_m, px, py, geo, wedge):
+    """The rounded hull's slack with every term of its inner polygon (corners, offset
+    edges and chords: polygon_slack_m), besides its corners' disks."""
+    out = np.empty(len(count))
+    for q, k in enumerate(count):
+        corners = hull[q, :k]
+        disks = disk_slack_m(
+            corners, np.full(k, rho[q]), np.full(k, field[q]), radius_m, px, py, geo, wedge
+        )
+        out[q] = disks.min()
+        if k >= 2 and out[q] > -np.inf:
+            e = np.roll(corners, -1, axis=0) - corners
+            n = np.stack([e[:, 1], -e[:, 0]], axis=1) / np.hypot(e[:, 0], e[:, 1])[:, None]
+            ring = np.stack([corners + rho[q] * n, np.roll(corners, -1, axis=0) + rho[q] * n], 1)
+            poly = polygon_slack_m(
+                ring.reshape(1, 2 * k, 2), field[q : q + 1], radius_m, px, py, geo, wedge
+            )
+            out[q] = min(out[q], poly[0])
+    return out
+
+
+@pytest.mark.parametrize("wedge", [True, False])
+def test_rounded_slack_skips_only_terms_its_disks_dominate(wedge):
+    """rounded_slack_m looks only at the inner polygon's offset edges: the same slack as
+    with its corners and chords too, on hulls near and across the field's edges, the
+    field of view's edges and the scanner."""
+    m = machine("small", **({} if wedge else {"margin: 0.2": "margin: 0.2\n  footprint: ray"}))
+    beams = beams_of(m)
+    rng = np.random.default_rng(5)
+    dist = rng.uniform(1.0, 3.0, (2, beams.n)).round(3) * 1000
+    dist[:, :60] = 0
+    regions = make_regions(dist.astype(np.int64), beams, 0.06)
+    geo = beam_geometry(beams)
+    px, py = beams.position_m
+    n = 400
+    where = beams.position_m + rng.uniform(0.0, 3.5, (n, 1)) * np.stack(
+        [np.cos(t := rng.uniform(-np.pi, np.pi, n)), np.sin(t)], axis=1
+    )
+    pts = where[:, None, :] + rng.normal(scale=rng.uniform(0.01, 0.6, (n, 1, 1)), size=(n, 4, 2))
+    joints = where[:, None, :] + rng.normal(size=(n, 4, 2))
+    h = rng.uniform(0.0, 0.1, (n, 3))
+    h[:20] = 0.0  # points and segments
+    pts[:10, 1:] = pts[:10, :1]
+    hull, count = first_order_hulls(np.ascontiguousarray(pts), joints, 3, h)
+    rho = rng.uniform(1e-6, 0.4, n)
+    field = rng.integers(0, 2, n)
+    args = (hull, count, rho, field, regions.radius_m, px, py, geo, wedge)
+    got = rounded_slack_m(*args)
+    want = _rounded_slack_every_term(*args)
+    assert np.isfinite(want).sum() > n // 3 and (want == -np.inf).sum() > 10
+    assert (np.isinf(got) == np.isinf(want)).all()
+    fin = np.isfinite(want)
+    assert np.allclose(got[fin], want[fin], rtol=0.0, atol=1e-12)
+    assert (got[~fin] == want[~fin]).all()
+
+
 @pytest.mark.parametrize("name", ["small", "outline_mirrored"])
 def test_region_lies_inside_the_true_field(name):
     """Points of the shapely region satisfy |x - P| <= rho on every beam whose closed
