@@ -6,10 +6,13 @@
     4. tightness      fieldc.verify.tightness   (DESIGN section 8, informative)
     5. export         fieldc.verify.export      (every export folder: manifest, polygons)
 
-The falsification runs on a thread beside the proof's top level (which does not need it,
-and leaves gaps on the cores it fills); the proof waits for it before it splits any cell,
-so that a field it already refutes is not subdivided further. The numbers are those of
-running the two one after the other.
+The falsification, then the tightness, run on a thread beside the proof's top level
+(which does not need them, and leaves gaps on the cores they fill); the proof waits for
+the falsification before it splits any cell, so that a field it already refutes is not
+subdivided further, and for the tightness too: the top level runs no parallel numba
+kernel, the sub-cells' centres do, and two launched at once from two threads are more
+than some of numba's threading layers allow. The numbers are those of running them one
+after the other.
 """
 
 from __future__ import annotations
@@ -63,15 +66,17 @@ def verify_build(
         details["seconds"]["falsification"] = None  # (the keys in their usual order)
         with ThreadPoolExecutor(max_workers=1) as side:
             falsified = side.submit(_falsify_timed, setup, samples, np.random.default_rng(seed))
+            measured = side.submit(_tightness_timed, setup, samples, seed)  # after it
             t0 = time.monotonic()
             with progress.stage("proof", 1.0) as advance:
                 pr = prove(
                     setup,
-                    refuted=lambda: set(falsified.result()[0].uncovered_fields),
+                    refuted=lambda: _after(measured, set(falsified.result()[0].uncovered_fields)),
                     advance=advance,
                 )
             details["seconds"]["proof"] = round(time.monotonic() - t0, 3)
             fal, fal_seconds = falsified.result()
+            tight, tight_seconds = measured.result()
         details["seconds"]["falsification"] = fal_seconds
         details["falsification"] = {
             "tested": fal.tested,
@@ -90,9 +95,7 @@ def verify_build(
             "not_proved_cells": list(pr.not_proved),
             "shapes": pr.shapes,
         }
-        t0 = time.monotonic()
-        tight = tightness(setup, _same_sample(setup, samples, seed))
-        details["seconds"]["tightness"] = round(time.monotonic() - t0, 3)
+        details["seconds"]["tightness"] = tight_seconds
         checks["proof"] = pr.status
         checks["falsification"] = "ok" if fal.ok else "failed"
         checks["tightness"] = "ok" if not math.isnan(tight) else "skipped"
@@ -130,6 +133,19 @@ def _falsify_timed(setup, samples: int, rng: np.random.Generator) -> tuple[Falsi
     t0 = time.monotonic()
     fal = falsify(setup, samples, rng)
     return fal, round(time.monotonic() - t0, 3)
+
+
+def _after(job, value):
+    """value, once job is done (its result is read later)."""
+    job.exception()
+    return value
+
+
+def _tightness_timed(setup, samples: int, seed: int) -> tuple[float, float]:
+    """tightness on the falsification's poses and its wall seconds."""
+    t0 = time.monotonic()
+    tight = tightness(setup, _same_sample(setup, samples, seed))
+    return tight, round(time.monotonic() - t0, 3)
 
 
 def _same_sample(setup, samples: int, seed: int) -> np.ndarray:
