@@ -25,6 +25,7 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+import numba as nb
 import numpy as np
 
 from fieldc.progress import QUIET, Progress
@@ -129,7 +130,10 @@ def verify_build(
 
 
 def _falsify_timed(setup, samples: int, rng: np.random.Generator) -> tuple[FalsifyResult, float]:
-    """falsify and its wall seconds (it runs beside the proof: its own clock)."""
+    """falsify and its wall seconds (it runs beside the proof: its own clock), on this
+    thread alone (numba's thread count is per thread): beside the proof's two workers,
+    more threads would only take turns with them."""
+    nb.set_num_threads(1)
     t0 = time.monotonic()
     fal = falsify(setup, samples, rng)
     return fal, round(time.monotonic() - t0, 3)
@@ -142,7 +146,9 @@ def _after(job, value):
 
 
 def _tightness_timed(setup, samples: int, seed: int) -> tuple[float, float]:
-    """tightness on the falsification's poses and its wall seconds."""
+    """tightness on the falsification's poses and its wall seconds (one thread, as
+    falsify)."""
+    nb.set_num_threads(1)
     t0 = time.monotonic()
     tight = tightness(setup, _same_sample(setup, samples, seed))
     return tight, round(time.monotonic() - t0, 3)
