@@ -6,8 +6,13 @@
     4. tightness      fieldc.verify.tightness   (DESIGN section 8, informative)
     5. export         fieldc.verify.export      (every export folder: manifest, polygons)
 
-The falsification runs before the proof (it is cheap) so that a field it already refutes
-is not subdivided further by the proof.
+The falsification, then the tightness, run on a thread beside the proof's top level
+(which does not need them, and leaves gaps on the cores they fill); the proof waits for
+the falsification before it splits any cell, so that a field it already refutes is not
+subdivided further, and for the tightness too: the top level runs no parallel numba
+kernel, the sub-cells' centres do, and two launched at once from two threads are more
+than some of numba's threading layers allow. The numbers are those of running them one
+after the other.
 """
 
 from __future__ import annotations
@@ -17,13 +22,15 @@ import math
 import os
 import tempfile
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+import numba as nb
 import numpy as np
 
 from fieldc.progress import QUIET, Progress
 from fieldc.verify.export import check_exports
-from fieldc.verify.falsify import falsify
+from fieldc.verify.falsify import FalsifyResult, falsify
 from fieldc.verify.folder import read_folder
 from fieldc.verify.integrity import check_integrity
 from fieldc.verify.proof import prove
@@ -57,11 +64,21 @@ def verify_build(
         problems.append("proof: skipped: the build's files could not be read as a whole")
     else:
         setup = make_setup(build)
-        t0 = time.monotonic()
-        rng = np.random.default_rng(seed)
-        with progress.stage("falsify") as advance:
-            fal = falsify(setup, samples, rng, advance)
-        details["seconds"]["falsification"] = round(time.monotonic() - t0, 3)
+        details["seconds"]["falsification"] = None  # (the keys in their usual order)
+        with ThreadPoolExecutor(max_workers=1) as side:
+            falsified = side.submit(_falsify_timed, setup, samples, np.random.default_rng(seed))
+            measured = side.submit(_tightness_timed, setup, samples, seed)  # after it
+            t0 = time.monotonic()
+            with progress.stage("proof", 1.0) as advance:
+                pr = prove(
+                    setup,
+                    refuted=lambda: _after(measured, set(falsified.result()[0].uncovered_fields)),
+                    advance=advance,
+                )
+            details["seconds"]["proof"] = round(time.monotonic() - t0, 3)
+            fal, fal_seconds = falsified.result()
+            tight, tight_seconds = measured.result()
+        details["seconds"]["falsification"] = fal_seconds
         details["falsification"] = {
             "tested": fal.tested,
             "uncovered": fal.uncovered,
@@ -69,10 +86,6 @@ def verify_build(
             "max_excess_mm": fal.max_excess_mm,
             "uncovered_fields": list(fal.uncovered_fields),
         }
-        t0 = time.monotonic()
-        with progress.stage("proof", 1.0) as advance:
-            pr = prove(setup, refuted=set(fal.uncovered_fields), advance=advance)
-        details["seconds"]["proof"] = round(time.monotonic() - t0, 3)
         details["proof"] = {
             "status": pr.status,
             "cells": pr.cells,
@@ -83,9 +96,7 @@ def verify_build(
             "not_proved_cells": list(pr.not_proved),
             "shapes": pr.shapes,
         }
-        t0 = time.monotonic()
-        tight = tightness(setup, _same_sample(setup, samples, seed))
-        details["seconds"]["tightness"] = round(time.monotonic() - t0, 3)
+        details["seconds"]["tightness"] = tight_seconds
         checks["proof"] = pr.status
         checks["falsification"] = "ok" if fal.ok else "failed"
         checks["tightness"] = "ok" if not math.isnan(tight) else "skipped"
@@ -116,6 +127,31 @@ def verify_build(
     if warning:
         result.warnings.append(warning)
     return result
+
+
+def _falsify_timed(setup, samples: int, rng: np.random.Generator) -> tuple[FalsifyResult, float]:
+    """falsify and its wall seconds (it runs beside the proof: its own clock), on this
+    thread alone (numba's thread count is per thread): beside the proof's two workers,
+    more threads would only take turns with them."""
+    nb.set_num_threads(1)
+    t0 = time.monotonic()
+    fal = falsify(setup, samples, rng)
+    return fal, round(time.monotonic() - t0, 3)
+
+
+def _after(job, value):
+    """value, once job is done (its result is read later)."""
+    job.exception()
+    return value
+
+
+def _tightness_timed(setup, samples: int, seed: int) -> tuple[float, float]:
+    """tightness on the falsification's poses and its wall seconds (one thread, as
+    falsify)."""
+    nb.set_num_threads(1)
+    t0 = time.monotonic()
+    tight = tightness(setup, _same_sample(setup, samples, seed))
+    return tight, round(time.monotonic() - t0, 3)
 
 
 def _same_sample(setup, samples: int, seed: int) -> np.ndarray:
