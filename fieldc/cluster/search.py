@@ -18,6 +18,7 @@ SHAVE_STOP_GAIN = 5e-4  # shaving ends when a round gains less than this fractio
 COUNT_WINDOW = 512  # mm of values counted per group and beam once it was recounted (_recount)
 COUNT_HEADROOM = 128  # mm of that window above the maximum then
 COUNT_BUDGET_BYTES = 64 << 20  # the counts' memory at most (a narrower window beyond)
+NO_COUNTS = np.zeros(0, dtype=np.int32)  # _rescan without counting
 
 
 def objective(profiles_mm: np.ndarray, weights: np.ndarray, group: np.ndarray, k: int) -> float:
@@ -174,15 +175,22 @@ def _insert_row(p, lo, hi, r1, rn, r2):
 
 
 @nb.njit(cache=True)
-def _rescan(prof, g, a, i, m1, n1, m2):
-    """Exact m1, n1, m2 of group a on beam i."""
+def _rescan(prof, g, a, i, m1, n1, m2, h=NO_COUNTS, lo=0):
+    """Exact m1, n1, m2 of group a on beam i, from its members; with h (window,) the
+    members' values from lo on are counted into it on the way (h[v - lo] += 1; every
+    value must lie below lo + window)."""
     m1[a, i] = 0
     n1[a, i] = 0
     m2[a, i] = 0
     r1, rn, r2 = m1[a], n1[a], m2[a]
+    counted = h.shape[0] > 0
     for c in range(prof.shape[0]):
         if g[c] == a:
             _insert_row(prof[c], i, i + 1, r1, rn, r2)
+            if counted:
+                d = np.int64(prof[c, i]) - lo
+                if d >= 0:
+                    h[d] += 1
 
 
 # ---- value counts: a recount of a group's beam from a histogram near its maximum ----
@@ -217,19 +225,11 @@ def _recount(prof, g, a, i, old, m1, n1, m2, tally, base, valid):
             n1[a, i] = xn
             m2[a, i] = max(x2, np.int64(0))
             return
-    # from the members (_rescan), counting their values in a new window on the way
+    # from the members, counting their values in a new window on the way (every member
+    # is at most old < lo + window)
     lo = max(np.int64(0), old - (h.shape[0] - COUNT_HEADROOM))
     h[:] = 0
-    m1[a, i] = 0
-    n1[a, i] = 0
-    m2[a, i] = 0
-    r1, rn, r2 = m1[a], n1[a], m2[a]
-    for c in range(prof.shape[0]):
-        if g[c] == a:
-            _insert_row(prof[c], i, i + 1, r1, rn, r2)
-            d = np.int64(prof[c, i]) - lo
-            if d >= 0:
-                h[d] += 1  # every member is at most old < lo + window
+    _rescan(prof, g, a, i, m1, n1, m2, h, lo)
     base[a, i] = lo
     valid[a, i] = True
 
