@@ -6,7 +6,9 @@ exact enclosures, confirmed by shapely). A cell that does not fit is examined at
 centre with exact geometry (fieldc.verify.exact): a pose outside its field there is a
 counterexample. Otherwise the cell is halved on the joint whose halving shrinks the
 failing links' motion bound most, and the halves are checked in turn; a half inherits
-the verdicts of the links before the halved joint (they move exactly as before). Down to
+the verdicts of the links before the halved joint (they move exactly as before) and of
+every link that fits over the whole cell (it fits over each half: the enclosure that
+decided it, its slack with it), so only the still failing links are checked again. Down to
 MAX_DEPTH halvings and MAX_SUB_CELLS sub-cells in all; what is still undecided then is
 "not proved". Once a field has a counterexample its other undecided cells are not split
 further (refuted: fields known to have one beforehand; given as a function, it is asked
@@ -185,15 +187,18 @@ def prove(
             ok2 = np.concatenate([lok[sel], lok[sel]])
             sl2 = np.concatenate([lsl[sel], lsl[sel]])
             counts["sub"] += len(f2)
-            # links before the split joint do not move differently: keep their verdicts
-            groups = [(int(jj), np.flatnonzero(j2 == jj)) for jj in np.unique(j2)]
-            jobs = [
-                ((c2[rows2], h2[rows2]), f2[rows2], list(range(jj, n_joints)))
-                for jj, rows2 in groups
-            ]
-            for (jj, rows2), (o, sk) in zip(groups, ev.run_many(jobs), strict=True):
-                ok2[rows2, jj:] = o[:, jj:]
-                sl2[rows2, jj:] = sk[:, jj:]
+            # links before the split joint do not move differently, and a link that fits
+            # over the whole cell fits over each half: both keep their verdicts (and
+            # slacks: the enclosure that decided them); the others are checked again
+            again = ~ok2 & (np.arange(n_joints)[None, :] >= j2[:, None])
+            mask = again @ (1 << np.arange(n_joints))
+            groups = [(int(b), np.flatnonzero(mask == b)) for b in np.unique(mask)]
+            links_of = {b: [m for m in range(n_joints) if b >> m & 1] for b, _ in groups}
+            jobs = [((c2[rows2], h2[rows2]), f2[rows2], links_of[b]) for b, rows2 in groups]
+            for (b, rows2), (o, sk) in zip(groups, ev.run_many(jobs), strict=True):
+                links = links_of[b]
+                ok2[np.ix_(rows2, links)] = o[:, links]
+                sl2[np.ix_(rows2, links)] = sk[:, links]
             fine = ok2.all(axis=1)
             counts["proved_sub"] += int(fine.sum())
             np.minimum.at(slack_min, f2[fine], sl2[fine].min(axis=1))

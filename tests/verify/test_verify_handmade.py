@@ -291,3 +291,42 @@ def test_falsification_beside_the_proof_gives_the_sequential_numbers(tmp_path, m
     )
     assert result.min_slack_mm == list(turn.min_slack_mm)
     assert result.details["falsification"]["uncovered"] == fal.uncovered
+
+
+@pytest.mark.parametrize("name", ["small", "outline_mirrored"])
+def test_sub_cells_check_again_only_the_links_their_cell_did_not_prove(builds, name, monkeypatch):
+    """A link whose enclosure fits over a whole cell fits over every part of it: its
+    halves keep that verdict, and only the links still failing (from the split joint on)
+    are checked again. Spied: every link a sub-cell is checked for failed at the top
+    level for the cell it lies in (the old route re-checked every link from the split
+    joint on, proved or not, which this test sees)."""
+    from fieldc.verify import proof
+    from fieldc.verify.enclose import Evaluator
+    from fieldc.verify.folder import read_folder
+    from fieldc.verify.integrity import check_integrity
+    from fieldc.verify.setup import make_setup
+
+    setup = make_setup(check_integrity(read_folder(builds[name]))[1])
+    top: dict[str, np.ndarray] = {}
+    asked: list[tuple[np.ndarray, list[int]]] = []
+    real_top, real_run = proof._top_level, Evaluator.run_many
+
+    def top_level(ev, s, cell_id, field):
+        ok, slack = real_top(ev, s, cell_id, field)
+        top["ok"] = ok
+        return ok, slack
+
+    def run_many(self, jobs):
+        if "ok" in top:  # the sub-cells
+            asked.extend((boxes[0], links) for boxes, _, links in jobs)
+        return real_run(self, jobs)
+
+    monkeypatch.setattr(proof, "_top_level", top_level)
+    monkeypatch.setattr(Evaluator, "run_many", run_many)
+    result = proof.prove(setup)
+    assert result.status == "ok" and result.sub_cells > 0 and asked
+    edges = setup.edges_deg
+    for centres, links in asked:
+        idx = [np.searchsorted(e, centres[:, j]) - 1 for j, e in enumerate(edges)]
+        cell = np.ravel_multi_index(idx, setup.build.counts)
+        assert not top["ok"][cell][:, links].any()
