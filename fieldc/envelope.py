@@ -344,10 +344,12 @@ def _exact_pass(centres, group, n_groups, arm, geo, ub, uc, n_chunks):
     far = np.empty(n)
     zero = np.zeros(n_joints)
     never = np.full(n_beams, -np.inf)
+    order = _dealt(n, n_chunks)
     for t in nb.prange(n_chunks):
         scratch = _scratch(n_beams, arm[0].shape[0], n_joints)
         buf = scratch[0]
-        for k in range(t * n // n_chunks, (t + 1) * n // n_chunks):
+        for q in range(t * n // n_chunks, (t + 1) * n // n_chunks):
+            k = order[q]
             lo, hi, st, nr = _cell_requirements(
                 centres[k], zero, False, arm, geo, ub, uc, scratch, never, True
             )
@@ -376,10 +378,12 @@ def _exact_cells(centres, arm, geo, ub, uc, n_chunks):
     status = np.zeros(n, dtype=np.int64)
     zero = np.zeros(n_joints)
     never = np.full(n_beams, -np.inf)
+    order = _dealt(n, n_chunks)
     for t in nb.prange(n_chunks):
         scratch = _scratch(n_beams, arm[0].shape[0], n_joints)
         buf = scratch[0]
-        for k in range(t * n // n_chunks, (t + 1) * n // n_chunks):
+        for q in range(t * n // n_chunks, (t + 1) * n // n_chunks):
+            k = order[q]
             lo, hi, st, _ = _cell_requirements(
                 centres[k], zero, False, arm, geo, ub, uc, scratch, never, False
             )
@@ -403,10 +407,12 @@ def _exact_mm(centres, arm, geo, ub, uc, col_of, error_m, limit, out, n_chunks):
     outside = np.zeros(n_chunks, dtype=np.bool_)
     zero = np.zeros(n_joints)
     never = np.full(n_beams, -np.inf)
+    order = _dealt(n, n_chunks)
     for t in nb.prange(n_chunks):
         scratch = _scratch(n_beams, arm[0].shape[0], n_joints)
         buf = scratch[0]
-        for k in range(t * n // n_chunks, (t + 1) * n // n_chunks):
+        for q in range(t * n // n_chunks, (t + 1) * n // n_chunks):
+            k = order[q]
             row = out[k]
             row[:] = 0
             lo, hi, st, _ = _cell_requirements(
@@ -448,11 +454,13 @@ def _bounded_pass(centres, halves, group, n_groups, lower, tol, accept_all, arm,
     enough = np.full((n_groups, n_beams), -np.inf)
     if not accept_all:
         enough = lower + tol
+    order = _dealt(n, n_chunks)
     for t in nb.prange(n_chunks):
         scratch = _scratch(n_beams, n_pieces, n_joints)
         buf, who, work = scratch[0], scratch[1], scratch[2]
         moves = np.empty(n_pieces)
-        for k in range(t * n // n_chunks, (t + 1) * n // n_chunks):
+        for q in range(t * n // n_chunks, (t + 1) * n // n_chunks):
+            k = order[q]
             lo, hi, st, _ = _cell_requirements(centres[k], halves[k], True, arm, geo, ub, uc,
                                                scratch, enough[group[k]], False)  # fmt: skip
             status[k] = st
@@ -488,10 +496,12 @@ def _reached(centres, arm, geo, n_chunks):
     n_pieces = arm[0].shape[0]
     marks = np.zeros((n_chunks, n_beams), dtype=np.bool_)
     zero = np.zeros(n_joints)
+    order = _dealt(n, n_chunks)
     for t in nb.prange(n_chunks):
         sc = _sc(n_joints)
         tx = sc[9, :8]
-        for k in range(t * n // n_chunks, (t + 1) * n // n_chunks):
+        for q in range(t * n // n_chunks, (t + 1) * n // n_chunks):
+            k = order[q]
             kin = _kinematics(centres[k], zero, False, arm[4], arm[5], sc, n_joints)
             for s in range(n_pieces):
                 ax, ay, ra, bx, by, rb = piece_capsule(s, zero, False, arm, kin, sc)
@@ -509,6 +519,29 @@ def _reached(centres, arm, geo, n_chunks):
         for i in range(n_beams):
             out[i] = out[i] or marks[t, i]
     return out
+
+
+SPREAD = 16  # blocks of neighbouring cells per chunk of a pass (see _dealt)
+
+
+@nb.njit(cache=True)
+def _dealt(n, n_chunks):
+    """The order in which a pass's chunks take the cells: (n,) a permutation of range(n),
+    chunk t taking its t-th n_chunks-th (about the blocks dealt to it). The cells are
+    cut into n_chunks * SPREAD blocks of neighbours, dealt round-robin: neighbouring
+    cells cost alike, and the threading layer gives each thread a run of consecutive
+    chunks (OpenMP's static schedule), so contiguous chunks would leave a thread idle
+    while the other finishes the costly end of the grid. Every result is the same in
+    any order (per-cell values; maxima)."""
+    n_blocks = n_chunks * SPREAD
+    order = np.empty(n, dtype=np.int64)
+    q = 0
+    for t in range(n_chunks):
+        for b in range(t, n_blocks, n_chunks):
+            for k in range(b * n // n_blocks, (b + 1) * n // n_blocks):
+                order[q] = k
+                q += 1
+    return order
 
 
 def _n_chunks(n: int) -> int:
