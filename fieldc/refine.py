@@ -119,49 +119,43 @@ def distinct_rows(poses: np.ndarray, groups: np.ndarray) -> np.ndarray:
         return np.arange(n)
     bits = np.ascontiguousarray(poses, dtype=np.float64).view(np.uint64)
     g = np.ascontiguousarray(groups, dtype=np.int64).view(np.uint64)
-    key = _row_hash(bits, g)
-    order = np.argsort(key, kind="stable")
-    first = _first_of_equal(order, key, bits, g)
-    return np.sort(order[first])
+    return np.flatnonzero(_first_seen(bits, g))
 
 
 @nb.njit(cache=True)
-def _row_hash(bits, g):
-    out = np.empty(bits.shape[0], dtype=np.uint64)
-    for r in range(bits.shape[0]):
+def _first_seen(bits, g):
+    """keep (n,) bool: row r's bits and group differ from every row before it. One pass
+    through an open-addressing table of row indices (a hash only picks the slot; rows are
+    compared bit by bit, so a collision costs a probe and never merges two rows)."""
+    n = bits.shape[0]
+    size = 1
+    while size < 2 * n:
+        size *= 2
+    mask = np.uint64(size - 1)
+    table = np.full(size, -1, dtype=np.int64)
+    keep = np.zeros(n, dtype=np.bool_)
+    for r in range(n):
         h = np.uint64(0x9E3779B97F4A7C15) ^ g[r]
         for j in range(bits.shape[1]):
             h ^= bits[r, j]
             h *= np.uint64(0xBF58476D1CE4E5B9)
             h ^= h >> np.uint64(31)
-        out[r] = h
-    return out
-
-
-@nb.njit(cache=True)
-def _first_of_equal(order, key, bits, g):
-    """keep[k] for order[k]: not equal (hash and bits) to the row kept before it in its
-    run of equal hashes. A hash collision only keeps a duplicate, never drops a row."""
-    n = order.shape[0]
-    keep = np.ones(n, dtype=np.bool_)
-    start = 0
-    for k in range(1, n):
-        a = order[k]
-        if key[a] != key[order[k - 1]]:
-            start = k
-            continue
-        for q in range(start, k):
-            b = order[q]
-            if not keep[q] or g[a] != g[b]:
-                continue
-            same = True
-            for j in range(bits.shape[1]):
-                if bits[a, j] != bits[b, j]:
-                    same = False
-                    break
-            if same:
-                keep[k] = False
+        slot = h & mask
+        while True:
+            q = table[slot]
+            if q < 0:
+                table[slot] = r
+                keep[r] = True
                 break
+            same = g[q] == g[r]
+            if same:
+                for j in range(bits.shape[1]):
+                    if bits[q, j] != bits[r, j]:
+                        same = False
+                        break
+            if same:
+                break
+            slot = (slot + np.uint64(1)) & mask
     return keep
 
 
