@@ -61,15 +61,17 @@ def _far(px, py, dx, dy, ax, ay, bx, by, r) -> float:
 
 
 @nb.njit(cache=True)
-def _pose_into(req, seg, radius, px, py, geo, wedge, cap) -> tuple:
+def _pose_into(req, seg, radius, scan, cap) -> tuple:
     """Fill req (n_beams,) with this pose's requirements (max with what is there).
 
     cap: (n_beams,) a beam whose cap is at least a piece's farthest possible point is
     not looked at for that piece (a field minus the error: it cannot be exceeded there);
     -inf everywhere to get every requirement.
 
-    seg: (S, 4) piece ends ax ay bx by in the plane; geo: fieldc.verify.arm.beam_geometry.
+    seg: (S, 4) piece ends ax ay bx by in the plane; radius: (S,); scan: (scanner x, y,
+    fieldc.verify.arm.beam_geometry, wedge footprints), as _scan_args makes it.
     Returns (fov overshoot in beam units, lowest and highest beam touched)."""
+    px, py, geo, wedge = scan
     rot, mirror, start, res, centre, fov_lo, fov_hi = (
         geo[0],
         geo[1],
@@ -133,157 +135,76 @@ def _pose_into(req, seg, radius, px, py, geo, wedge, cap) -> tuple:
     return over, touched_lo, touched_hi
 
 
+@nb.njit(cache=True, inline="always")
+def _outputs(n_poses):
+    """The kernels' results before any pose: excess (n,) -inf, beam (n,) -1, over (n,) 0."""
+    return (
+        np.full(n_poses, -np.inf),
+        np.full(n_poses, -1, dtype=np.int64),
+        np.zeros(n_poses),
+    )
+
+
+@nb.njit(cache=True, inline="always")
+def _score_into(req, lo, hi, error_m, fields_m, f, excess, beam, q) -> None:
+    """Pose q's excess against field f over the beams lo..hi it touches (the largest
+    requirement + error - field, and its beam), each req[i] set back to NOTHING."""
+    for i in range(lo, hi + 1):
+        if req[i] >= 0.0:
+            e = req[i] + error_m - fields_m[f, i]
+            if e > excess[q]:
+                excess[q] = e
+                beam[q] = i
+        req[i] = NOTHING
+
+
 @nb.njit(cache=True, parallel=True)
-def _excess(segs, radius, px, py, geo, wedge, error_m, fields_m, field_of_pose, n_chunks):
+def _excess(segs, radius, scan, error_m, fields_m, field_of_pose, n_chunks):
     n_poses = segs.shape[0]
     n = fields_m.shape[1]
-    excess = np.full(n_poses, -np.inf)
-    beam = np.full(n_poses, -1, dtype=np.int64)
-    over = np.zeros(n_poses)
+    excess, beam, over = _outputs(n_poses)
     per = (n_poses + n_chunks - 1) // n_chunks
     caps = fields_m - error_m
     for c in nb.prange(n_chunks):
         req = np.full(n, NOTHING)
         for q in range(c * per, min(n_poses, (c + 1) * per)):
             f = field_of_pose[q]
-            o, lo, hi = _pose_into(req, segs[q], radius, px, py, geo, wedge, caps[f])
+            o, lo, hi = _pose_into(req, segs[q], radius, scan, caps[f])
             over[q] = o
-            for i in range(lo, hi + 1):
-                if req[i] >= 0.0:
-                    e = req[i] + error_m - fields_m[f, i]
-                    if e > excess[q]:
-                        excess[q] = e
-                        beam[q] = i
-                req[i] = NOTHING
+            _score_into(req, lo, hi, error_m, fields_m, f, excess, beam, q)
     return excess, beam, over
 
 
 @nb.njit(cache=True, parallel=True)
-def _excess_at(
-    angles,
-    base,
-    lengths,
-    link,
-    va,
-    vb,
-    radius,
-    px,
-    py,
-    geo,
-    wedge,
-    error_m,
-    fields_m,
-    field_of_pose,
-    n_chunks,
-):
+def _excess_at(angles, arm, scan, error_m, fields_m, field_of_pose, n_chunks):
     """_excess of the poses angles (n, n_joints) degrees, each pose's pieces placed on
-    the fly (fieldc.verify.arm.segments_into) instead of read from an (n, S, 4) array."""
+    the fly (fieldc.verify.arm.segments_into) instead of read from an (n, S, 4) array.
+    arm: _arm_args, scan: _scan_args."""
     n_poses = angles.shape[0]
-    excess = np.full(n_poses, -np.inf)
-    beam = np.full(n_poses, -1, dtype=np.int64)
-    over = np.zeros(n_poses)
+    out = _outputs(n_poses)
     per = (n_poses + n_chunks - 1) // n_chunks
     caps = fields_m - error_m
     for c in nb.prange(n_chunks):
-        _excess_at_rows(
-            angles,
-            base,
-            lengths,
-            link,
-            va,
-            vb,
-            radius,
-            px,
-            py,
-            geo,
-            wedge,
-            error_m,
-            fields_m,
-            caps,
-            field_of_pose,
-            excess,
-            beam,
-            over,
-            c * per,
-            min(n_poses, (c + 1) * per),
-        )
-    return excess, beam, over
+        start, stop = c * per, min(n_poses, (c + 1) * per)
+        _excess_at_rows(angles, arm, scan, error_m, fields_m, caps, field_of_pose, out, start, stop)
+    return out
 
 
 @nb.njit(cache=True)
-def _excess_at_serial(
-    angles,
-    base,
-    lengths,
-    link,
-    va,
-    vb,
-    radius,
-    px,
-    py,
-    geo,
-    wedge,
-    error_m,
-    fields_m,
-    field_of_pose,
-    n_chunks,
-):
+def _excess_at_serial(angles, arm, scan, error_m, fields_m, field_of_pose, n_chunks):
     """_excess_at on this thread alone: a parallel launch costs milliseconds on some
     machines, more than a few thousand poses take."""
-    n_poses = angles.shape[0]
-    excess = np.full(n_poses, -np.inf)
-    beam = np.full(n_poses, -1, dtype=np.int64)
-    over = np.zeros(n_poses)
+    out = _outputs(angles.shape[0])
     caps = fields_m - error_m
-    _excess_at_rows(
-        angles,
-        base,
-        lengths,
-        link,
-        va,
-        vb,
-        radius,
-        px,
-        py,
-        geo,
-        wedge,
-        error_m,
-        fields_m,
-        caps,
-        field_of_pose,
-        excess,
-        beam,
-        over,
-        0,
-        n_poses,
-    )
-    return excess, beam, over
+    _excess_at_rows(angles, arm, scan, error_m, fields_m, caps, field_of_pose, out, 0, len(angles))
+    return out
 
 
 @nb.njit(cache=True, inline="always")
-def _excess_at_rows(
-    angles,
-    base,
-    lengths,
-    link,
-    va,
-    vb,
-    radius,
-    px,
-    py,
-    geo,
-    wedge,
-    error_m,
-    fields_m,
-    caps,
-    field_of_pose,
-    excess,
-    beam,
-    over,
-    start,
-    stop,
-) -> None:
-    """Poses start..stop of _excess_at into excess, beam, over."""
+def _excess_at_rows(angles, arm, scan, error_m, fields_m, caps, field_of_pose, out, start, stop):
+    """Poses start..stop of _excess_at into out = (excess, beam, over)."""
+    base, lengths, link, va, vb, radius = arm
+    excess, beam, over = out
     n_joints = angles.shape[1]
     n = fields_m.shape[1]
     req = np.full(n, NOTHING)
@@ -293,52 +214,27 @@ def _excess_at_rows(
     for q in range(start, stop):
         segments_into(angles, q, base, lengths, link, va, vb, jx, jy, cs, sn, seg)
         f = field_of_pose[q]
-        o, lo, hi = _pose_into(req, seg, radius, px, py, geo, wedge, caps[f])
+        o, lo, hi = _pose_into(req, seg, radius, scan, caps[f])
         over[q] = o
-        for i in range(lo, hi + 1):
-            if req[i] >= 0.0:
-                e = req[i] + error_m - fields_m[f, i]
-                if e > excess[q]:
-                    excess[q] = e
-                    beam[q] = i
-            req[i] = NOTHING
+        _score_into(req, lo, hi, error_m, fields_m, f, excess, beam, q)
 
 
 @nb.njit(cache=True, nogil=True)
-def _grid_excess_rows(
-    point,
-    field_of_pose,
-    shape,
-    edges,
-    edge_start,
-    base,
-    lengths,
-    link,
-    va,
-    vb,
-    radius,
-    px,
-    py,
-    geo,
-    wedge,
-    error_m,
-    fields_m,
-    excess,
-    beam,
-    over,
-    start,
-    stop,
-) -> None:
-    """_excess of grid points: point (n,) flat C-order indices into the grid of shape
-    (n_joints,) points per joint, joint j's angles edges[edge_start[j]:].
+def _grid_excess_rows(grid, arm, scan, error_m, fields_m, field_of_pose, out, start, stop):
+    """_excess of grid points: grid = (point, shape, edges, edge_start), point (n,) flat
+    C-order indices into the grid of shape (n_joints,) points per joint, joint j's angles
+    edges[edge_start[j]:].
 
     The requirements of links 0..m at a pose depend only on joints 0..m (and, through
     the caps, on the field): per chunk they are kept, per link m and field, for the last
     grid point's joints 0..m, and used again while those stay (grid points come in C
     order, the last joint fastest). Per beam a requirement is a maximum over pieces, the
     fov overshoot a maximum and the beams touched a range, so the pieces can be taken
-    in any grouping: the numbers are those of _excess. Rows start..stop, into excess,
-    beam, over, on the calling thread (no GIL held)."""
+    in any grouping: the numbers are those of _excess. Rows start..stop, into out =
+    (excess, beam, over), on the calling thread (no GIL held)."""
+    point, shape, edges, edge_start = grid
+    base, lengths, link, va, vb, radius = arm
+    excess, beam, over = out
     n_joints = shape.shape[0]
     n_fields, n = fields_m.shape
     n_pieces = link.shape[0]
@@ -380,16 +276,8 @@ def _grid_excess_rows(
                     row[i] = NOTHING
                 for i in range(lo, hi + 1):
                     row[i] = kept[m - 1, f, i]
-                om, lm, hm = _pose_into(
-                    row,
-                    seg[first[m] : first[m + 1]],
-                    radius[first[m] : first[m + 1]],
-                    px,
-                    py,
-                    geo,
-                    wedge,
-                    caps[f],
-                )
+                a, b = first[m], first[m + 1]
+                om, lm, hm = _pose_into(row, seg[a:b], radius[a:b], scan, caps[f])
                 key[m, f] = prefix
                 k_over[m, f] = max(o, om)
                 k_lo[m, f] = min(lo, lm)
@@ -398,34 +286,55 @@ def _grid_excess_rows(
         if levels > 0:
             for i in range(lo, hi + 1):
                 req[i] = kept[levels - 1, f, i]
-        om, lm, hm = _pose_into(
-            req, seg[first[levels] :], radius[first[levels] :], px, py, geo, wedge, caps[f]
-        )
+        last = first[levels]
+        om, lm, hm = _pose_into(req, seg[last:], radius[last:], scan, caps[f])
         over[q] = max(o, om)
         lo, hi = min(lo, lm), max(hi, hm)
-        for i in range(lo, hi + 1):
-            if req[i] >= 0.0:
-                e = req[i] + error_m - fields_m[f, i]
-                if e > excess[q]:
-                    excess[q] = e
-                    beam[q] = i
-            req[i] = NOTHING
+        _score_into(req, lo, hi, error_m, fields_m, f, excess, beam, q)
 
 
 @nb.njit(cache=True, parallel=True)
-def _requirements(segs, radius, px, py, geo, wedge, n_beams):
+def _requirements(segs, radius, scan, n_beams):
     n_poses = segs.shape[0]
     req = np.full((n_poses, n_beams), NOTHING)
     over = np.zeros(n_poses)
     every = np.full(n_beams, -np.inf)
     for q in nb.prange(n_poses):
-        o, lo, hi = _pose_into(req[q], segs[q], radius, px, py, geo, wedge, every)
+        o, lo, hi = _pose_into(req[q], segs[q], radius, scan, every)
         over[q] = o
     return req, over
 
 
-def _geo(beams: Beams) -> np.ndarray:
-    return beam_geometry(beams)
+def _scan_args(beams: Beams) -> tuple:
+    """The kernels' scan: (scanner x, y metres, beam_geometry, wedge footprints)."""
+    return (
+        float(beams.position_m[0]),
+        float(beams.position_m[1]),
+        beam_geometry(beams),
+        bool(beams.wedge),
+    )
+
+
+def _arm_args(chain: Chain, pieces: Pieces) -> tuple:
+    """The kernels' arm: (base, lengths, link, va, vb, radius) for segments_into."""
+    radius = np.ascontiguousarray(pieces.radius_m, dtype=np.float64)
+    return (chain.base_m, chain.lengths_m, pieces.link, pieces.va_m, pieces.vb_m, radius)
+
+
+def _fields_args(
+    error_m: float, fields_m: np.ndarray, field_of_pose: np.ndarray
+) -> tuple[float, np.ndarray, np.ndarray]:
+    """The kernels' (error_m, fields_m (n_fields, n_beams), field_of_pose (n,) int64)."""
+    return (
+        float(error_m),
+        np.ascontiguousarray(fields_m, dtype=np.float64),
+        np.ascontiguousarray(field_of_pose, dtype=np.int64),
+    )
+
+
+def _chunks(n_poses: int) -> int:
+    """Chunks of a parallel kernel: four per thread, at most one per pose."""
+    return max(1, min(n_poses, 4 * nb.get_num_threads()))
 
 
 def pose_excess_m(
@@ -449,19 +358,9 @@ def pose_excess_m(
     not at all, INSIDE if the scanner lies inside the arm.
     """
     segs = np.ascontiguousarray(segments_m, dtype=np.float64)
-    n_chunks = max(1, min(len(segs), 4 * nb.get_num_threads()))
-    return _excess(
-        segs,
-        np.ascontiguousarray(radius_m, dtype=np.float64),
-        float(beams.position_m[0]),
-        float(beams.position_m[1]),
-        _geo(beams),
-        bool(beams.wedge),
-        float(error_m),
-        np.ascontiguousarray(fields_m, dtype=np.float64),
-        np.ascontiguousarray(field_of_pose, dtype=np.int64),
-        n_chunks,
-    )
+    radius = np.ascontiguousarray(radius_m, dtype=np.float64)
+    fields = _fields_args(error_m, fields_m, field_of_pose)
+    return _excess(segs, radius, _scan_args(beams), *fields, _chunks(len(segs)))
 
 
 def pose_excess_at(
@@ -476,24 +375,10 @@ def pose_excess_at(
     """pose_excess_m of the poses angles_deg (n, n_joints) degrees, the same numbers,
     without the (n, S, 4) array of piece ends (each pose's are placed in a scratch)."""
     angles = np.ascontiguousarray(angles_deg, dtype=np.float64)
-    n_chunks = max(1, min(len(angles), 4 * nb.get_num_threads()))
     kernel = _excess_at if len(angles) >= PARALLEL_MIN else _excess_at_serial
+    fields = _fields_args(error_m, fields_m, field_of_pose)
     return kernel(
-        angles,
-        chain.base_m,
-        chain.lengths_m,
-        pieces.link,
-        pieces.va_m,
-        pieces.vb_m,
-        np.ascontiguousarray(pieces.radius_m, dtype=np.float64),
-        float(beams.position_m[0]),
-        float(beams.position_m[1]),
-        _geo(beams),
-        bool(beams.wedge),
-        float(error_m),
-        np.ascontiguousarray(fields_m, dtype=np.float64),
-        np.ascontiguousarray(field_of_pose, dtype=np.int64),
-        n_chunks,
+        angles, _arm_args(chain, pieces), _scan_args(beams), *fields, _chunks(len(angles))
     )
 
 
@@ -515,31 +400,15 @@ def grid_excess_m(
         raise ValueError("pieces must be ordered by link")
     point = np.ascontiguousarray(point, dtype=np.int64)
     n = len(point)
-    excess = np.full(n, -np.inf)
-    beam = np.full(n, -1, dtype=np.int64)
-    over = np.zeros(n)
-    args = (
+    out = (np.full(n, -np.inf), np.full(n, -1, dtype=np.int64), np.zeros(n))
+    grid = (
         point,
-        np.ascontiguousarray(field_of_pose, dtype=np.int64),
         np.array([len(e) for e in edges_deg], dtype=np.int64),
         np.concatenate([np.asarray(e, dtype=np.float64) for e in edges_deg]),
         np.concatenate([[0], np.cumsum([len(e) for e in edges_deg])[:-1]]).astype(np.int64),
-        chain.base_m,
-        chain.lengths_m,
-        pieces.link,
-        pieces.va_m,
-        pieces.vb_m,
-        np.ascontiguousarray(pieces.radius_m, dtype=np.float64),
-        float(beams.position_m[0]),
-        float(beams.position_m[1]),
-        _geo(beams),
-        bool(beams.wedge),
-        float(error_m),
-        np.ascontiguousarray(fields_m, dtype=np.float64),
-        excess,
-        beam,
-        over,
     )
+    fields = _fields_args(error_m, fields_m, field_of_pose)
+    args = (grid, _arm_args(chain, pieces), _scan_args(beams), *fields, out)
     # stretches on Python threads (the kernel holds no GIL): numba's omp launch costs
     # milliseconds a call here, a thread pool's wake-up microseconds
     workers = max(1, nb.get_num_threads())
@@ -550,7 +419,7 @@ def grid_excess_m(
             _grid_excess_rows(*args, a, b)
     else:
         list(_pool(workers).map(lambda ab: _grid_excess_rows(*args, *ab), stretches))
-    return excess, beam, over
+    return out
 
 
 _POOLS: dict[int, ThreadPoolExecutor] = {}
@@ -571,9 +440,6 @@ def pose_requirements_m(
     return _requirements(
         np.ascontiguousarray(segments_m, dtype=np.float64),
         np.ascontiguousarray(radius_m, dtype=np.float64),
-        float(beams.position_m[0]),
-        float(beams.position_m[1]),
-        _geo(beams),
-        bool(beams.wedge),
+        _scan_args(beams),
         int(beams.n),
     )
