@@ -17,6 +17,7 @@ import pytest
 from click.testing import CliRunner
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from machinetext import SCANNER, capsule, machine_yaml, section
 
 from fieldc import cluster
 from fieldc.cells import make_grid
@@ -38,29 +39,13 @@ from fieldc.workload import cell_of_poses
 
 ROOT = Path(__file__).resolve().parents[1]
 
-SMALL = """\
-name: cl_small
-arm:
-  joints:
-    - name: boom
-      range: [-10, 60]
-      step: 5.0
-      link: {length: 2.0, width: 0.3}
-    - name: arm
-      range: [-130, -30]
-      step: 10.0
-      link: {length: 1.4, width: 0.25}
-scanner:
-  model: LMS111
-  position: [-0.6, 0.9]
-  rotation: -90
-  resolution: 0.5
-fields:
-  count: 4
-  margin: 0.2
-clustering:
-  method: refine
-"""
+SMALL = machine_yaml(
+    "cl_small",
+    [capsule("boom", [-10, 60], 5.0, 2.0, 0.3), capsule("arm", [-130, -30], 10.0, 1.4, 0.25)],
+    SCANNER,
+    section("fields", count=4, margin=0.2),
+    section("clustering", method="refine"),
+)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -12,6 +12,7 @@ import pytest
 import yaml
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
+from machinetext import capsule, machine_yaml, section
 
 from fieldc.errors import InputError
 from fieldc.machine import Machine, check_machine_text, load_machine
@@ -21,18 +22,11 @@ from fieldc.machine.yamlmarks import Marked, MarkedLoader, line_col, load_marked
 REPO = Path(__file__).resolve().parent.parent
 THOR = (REPO / "machines" / "thor.yaml").read_text(encoding="utf-8")
 
-VALID = """\
-name: m
-arm:
-  joints:
-    - name: boom
-      range: [-20, 70]
-      step: 2.0
-      link: {length: 2.9, width: 0.6}
-scanner:
-  model: LMS151
-  position: [-0.9, 1.6]
-"""
+VALID = machine_yaml(
+    "m",
+    [capsule("boom", [-20, 70], 2.0, 2.9, 0.6)],
+    section("scanner", model="LMS151", position=[-0.9, 1.6]),
+)
 
 
 def problems(text: str, path: str = "x.yaml") -> list[str]:

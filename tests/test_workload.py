@@ -12,6 +12,7 @@ import pytest
 from click.testing import CliRunner
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from machinetext import SCANNER, capsule, machine_yaml, section
 
 from fieldc.cells import cells_per_joint, joint_edges_deg, make_grid
 from fieldc.cli import main
@@ -19,27 +20,12 @@ from fieldc.errors import InputError
 from fieldc.machine import check_machine_text
 from fieldc.workload import FLOOR_SHARE, cell_of_poses, cell_weights, read_workload
 
-MACHINE = """\
-name: wl_tiny
-arm:
-  joints:
-    - name: boom
-      range: [0, 40]
-      step: 10.0
-      link: {length: 1.5, width: 0.3}
-    - name: arm
-      range: [-90, -50]
-      step: 15.0
-      link: {length: 1.0, width: 0.2}
-scanner:
-  model: LMS111
-  position: [-0.6, 0.9]
-  rotation: -90
-  resolution: 0.5
-fields:
-  count: 3
-  margin: 0.2
-"""
+MACHINE = machine_yaml(
+    "wl_tiny",
+    [capsule("boom", [0, 40], 10.0, 1.5, 0.3), capsule("arm", [-90, -50], 15.0, 1.0, 0.2)],
+    SCANNER,
+    section("fields", count=3, margin=0.2),
+)
 
 
 @pytest.fixture(scope="module")

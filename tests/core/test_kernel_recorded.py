@@ -19,28 +19,16 @@ from pathlib import Path
 
 import numba as nb
 import numpy as np
+from corehelpers import make_beams as beams_at
 
 from fieldc import envelope
-from fieldc.geometry import Beams, make_beams, make_pieces
+from fieldc.geometry import make_beams, make_pieces
 from fieldc.machine import load_machine
 
 DATA = Path(__file__).parent / "data" / "kernel_recorded.npz"
 ROOT = Path(__file__).resolve().parents[2]
 N_POSES = 120
 N_CELLS = 120
-
-
-def _beams(position, rotation_deg, mirrored, start_deg, end_deg, res_deg, wedge) -> Beams:
-    n = int(round((end_deg - start_deg) / res_deg)) + 1
-    return Beams(
-        position_m=(float(position[0]), float(position[1])),
-        start_rad=math.radians(start_deg),
-        step_rad=math.radians(res_deg),
-        n=n,
-        rotation_rad=math.radians(rotation_deg),
-        mirror=-1.0 if mirrored else 1.0,
-        wedge=wedge,
-    )
 
 
 def setups():
@@ -51,9 +39,9 @@ def setups():
     ranges = np.array([(j.min_deg, j.max_deg) for j in m.arm.joints], dtype=np.float64)
     beams = {
         "thor": make_beams(m),
-        "amid": _beams((2.5, 0.8), 10.0, False, -45.0, 225.0, 0.5, True),
-        "mirrored": _beams((-0.5, 2.5), 200.0, True, 0.0, 120.0, 1 / 3, True),
-        "rays": _beams((-0.9, 1.6), -90.0, False, -45.0, 225.0, 0.5, False),
+        "amid": beams_at((2.5, 0.8), 10.0, False, -45.0, 225.0, 0.5, True),
+        "mirrored": beams_at((-0.5, 2.5), 200.0, True, 0.0, 120.0, 1 / 3, True),
+        "rays": beams_at((-0.9, 1.6), -90.0, False, -45.0, 225.0, 0.5, False),
     }
     return [
         (k, envelope.Kernel(pieces, b, lengths, m.arm.base_m), ranges) for k, b in beams.items()

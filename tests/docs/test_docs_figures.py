@@ -7,37 +7,17 @@ from __future__ import annotations
 import re
 
 from conftest import DOCS, README, ROOT, page_paths
+from machinetext import TINY3_FIELDS, TINY3_JOINTS, machine_yaml, section
 
 from docsgen import figures
 from docsgen.markdown import read_page
 
-SMALL = """\
-name: small
-arm:
-  joints:
-    - name: boom
-      range: [-10, 80]
-      step: 15
-      link: {length: 2.0, width: 0.3}
-    - name: arm
-      range: [-130, -20]
-      step: 22
-      link: {length: 1.6, width: 0.25}
-    - name: tool
-      range: [-110, 30]
-      step: 35
-      link:
-        length: 0.8
-        outline: [[0, -0.15], [0.8, 0], [0.6, 0.35], [0.05, 0.2]]
-scanner:
-  model: LMS111
-  position: [-0.6, 0.9]
-  rotation: -90
-fields:
-  count: 4
-  margin: 0.2
-  tolerance: 0.05
-"""
+SMALL = machine_yaml(  # the report tests' tiny3, with the scanner's default resolution
+    "small",
+    TINY3_JOINTS,
+    section("scanner", model="LMS111", position=[-0.6, 0.9], rotation=-90),
+    TINY3_FIELDS,
+)
 
 
 def test_every_figure_is_drawn_from_real_builds(tmp_path):

@@ -11,68 +11,34 @@ import shutil
 from pathlib import Path
 
 import pytest
+from machinetext import (
+    SCANNER,
+    TINY3_FIELDS,
+    TINY3_JOINTS,
+    build_text,
+    capsule,
+    machine_yaml,
+    section,
+)
 
-TINY3 = """\
-name: tiny3
-arm:
-  joints:
-    - name: boom
-      range: [-10, 80]
-      step: 15
-      link: {length: 2.0, width: 0.3}
-    - name: arm
-      range: [-130, -20]
-      step: 22
-      link: {length: 1.6, width: 0.25}
-    - name: tool
-      range: [-110, 30]
-      step: 35
-      link:
-        length: 0.8
-        outline: [[0, -0.15], [0.8, 0], [0.6, 0.35], [0.05, 0.2]]
-scanner:
-  model: LMS111
-  position: [-0.6, 0.9]
-  rotation: -90
-  resolution: 0.5
-fields:
-  count: 4
-  margin: 0.2
-  tolerance: 0.05
-"""
-
-ONEJOINT = """\
-name: onejoint
-arm:
-  base: [0.2, 0.1]
-  joints:
-    - name: swing
-      range: [-30, 40]
-      step: 7
-      link: {length: 1.5, width: 0.2}
-scanner:
-  model: LMS111
-  position: [-0.5, 0.6]
-  rotation: 90
-  mirrored: true
-  resolution: 0.5
-  fov: [0, 180]
-fields:
-  count: 3
-  margin: 0.15
-"""
+TINY3 = machine_yaml("tiny3", TINY3_JOINTS, SCANNER, TINY3_FIELDS)
+ONEJOINT = machine_yaml(
+    "onejoint",
+    [capsule("swing", [-30, 40], 7, 1.5, 0.2)],
+    section(
+        "scanner",
+        model="LMS111",
+        position=[-0.5, 0.6],
+        rotation=90,
+        mirrored=True,
+        resolution=0.5,
+        fov=[0, 180],
+    ),
+    section("fields", count=3, margin=0.15),
+    base=[0.2, 0.1],
+)
 
 VERIFY_SAMPLES = 300
-
-
-def _build(root: Path, name: str, text: str, method: str = "fieldc") -> Path:
-    from fieldc.build import build_machine_file
-
-    source = root / f"{name}.yaml"
-    source.write_text(text)
-    out = root / f"{name}-{method}"
-    build_machine_file(str(source), str(out), method=method)
-    return out
 
 
 @pytest.fixture(scope="session")
@@ -82,9 +48,9 @@ def builds(tmp_path_factory) -> dict[str, Path]:
 
     root = tmp_path_factory.mktemp("report-builds")
     out = {
-        "tiny3": _build(root, "tiny3", TINY3),
-        "tiny3_paper": _build(root, "tiny3", TINY3, method="paper"),
-        "onejoint": _build(root, "onejoint", ONEJOINT),
+        "tiny3": build_text(root, "tiny3", TINY3),
+        "tiny3_paper": build_text(root, "tiny3", TINY3, method="paper"),
+        "onejoint": build_text(root, "onejoint", ONEJOINT),
     }
     for name in ("tiny3_paper", "onejoint"):
         verify_build(out[name], samples=VERIFY_SAMPLES)

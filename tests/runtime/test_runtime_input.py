@@ -20,6 +20,7 @@ from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
+from machinetext import SCANNER, capsule, machine_yaml, section
 from runtimehelpers import rewrite, sha256
 
 from fieldc.catalog import MODELS
@@ -344,31 +345,13 @@ def test_monitor_cli_reads_only_plain_numbers_from_stdin(small_folder):
     assert "4 input lines held no pose" in r.stderr
 
 
-WORKLOAD_MACHINE = """\
-name: with_workload
-arm:
-  joints:
-    - name: boom
-      range: [0, 40]
-      step: 10.0
-      link: {length: 1.5, width: 0.3}
-    - name: tool
-      range: [-60, 0]
-      step: 20.0
-      link: {length: 0.8, width: 0.2}
-scanner:
-  model: LMS111
-  position: [-0.6, 0.9]
-  rotation: -90
-  resolution: 0.5
-fields:
-  count: 2
-  margin: 0.1
-  tolerance: 0.2
-clustering:
-  method: refine
-  workload: poses.csv
-"""
+WORKLOAD_MACHINE = machine_yaml(
+    "with_workload",
+    [capsule("boom", [0, 40], 10.0, 1.5, 0.3), capsule("tool", [-60, 0], 20.0, 0.8, 0.2)],
+    SCANNER,
+    section("fields", count=2, margin=0.1, tolerance=0.2),
+    section("clustering", method="refine", workload="poses.csv"),
+)
 
 
 def test_a_build_with_a_workload_is_read_without_it(tmp_path):

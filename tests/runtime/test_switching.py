@@ -17,37 +17,20 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from machinetext import SCANNER, TOOL_OUTLINE, capsule, machine_yaml, outlined, section
 
 from fieldc.runtime import load
 
-MACHINE = """\
-name: small_switch
-arm:
-  joints:
-    - name: boom
-      range: [0, 40]
-      step: 5.0
-      max_speed: 20
-      link: {length: 1.5, width: 0.3}
-    - name: tool
-      range: [-60, 0]
-      step: 10.0
-      max_speed: 30
-      link:
-        length: 0.8
-        outline: [[0, -0.15], [0.8, 0], [0.6, 0.35], [0.05, 0.2]]
-scanner:
-  model: LMS111
-  position: [-0.6, 0.9]
-  rotation: -90
-  resolution: 0.5
-fields:
-  count: 4
-  margin: 0.1
-  tolerance: 0.03
-switching:
-  latency: LATENCY
-"""
+MACHINE = machine_yaml(
+    "small_switch",
+    [
+        capsule("boom", [0, 40], 5.0, 1.5, 0.3, max_speed=20),
+        outlined("tool", [-60, 0], 10.0, 0.8, TOOL_OUTLINE, max_speed=30),
+    ],
+    SCANNER,
+    section("fields", count=4, margin=0.1, tolerance=0.03),
+    section("switching", latency="LATENCY"),
+)
 LATENCY_S = 0.1
 N_CIRCLE, N_SIDE = 72, 24  # outline samples per disk and per capsule side
 POSES_PER_CELL = 80

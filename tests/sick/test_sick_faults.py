@@ -9,6 +9,8 @@ Frame numbers of an upload to an LMS111 (30 variables, field030 unknown):
 
 from __future__ import annotations
 
+import functools
+
 import pytest
 from sickhelpers import TINY_FIELDS, make_fields_doc, write_build
 
@@ -33,7 +35,13 @@ def device_with_fields(emulators, connect, tmp_path):
     return state
 
 
-def run_faulty(
+@pytest.fixture
+def faulty_upload(emulators, connect, tmp_path, device_with_fields):
+    """upload_faulty on device_with_fields: faulty_upload(**options) -> the message."""
+    return functools.partial(upload_faulty, emulators, connect, tmp_path, device_with_fields)
+
+
+def upload_faulty(
     emulators,
     connect,
     tmp_path,
@@ -44,7 +52,10 @@ def run_faulty(
     timeout_s=2.0,
     dialect="b",
     **start,
-):
+) -> str:
+    """Upload a new build to an emulator started with start (faults, ...); the upload must
+    fail with a DeviceError (exit 4) that leaves the persisted state and the fields in
+    memory as they were and names no password. Returns its message."""
     persisted = state.read_bytes()
     emu, url = emulators.start(state=state, **start)
     before = emu.scanner.snapshot()
@@ -62,105 +73,70 @@ def run_faulty(
     message = str(info.value)
     secret = f"{password_hash(password):08x}"
     assert password not in message and secret not in message.lower()
-    return message, before, emu.scanner.snapshot()
+    assert emu.scanner.snapshot() == before, "the fields in memory changed"
+    return message
 
 
-def test_connection_dropped_mid_write(emulators, connect, tmp_path, device_with_fields):
-    message, before, after = run_faulty(
-        emulators, connect, tmp_path, device_with_fields, faults=Faults(drop_after=34)
-    )
+def test_connection_dropped_mid_write(faulty_upload):
+    message = faulty_upload(faults=Faults(drop_after=34))
     assert "while waiting for the answer to sWN field002" in message
     assert "wrote the previous field000, field001, field002 back and sent Run" in message
     assert "the scanner is as it was" in message
-    assert after == before
 
 
-def test_corrupted_answer(emulators, connect, tmp_path, device_with_fields):
-    message, before, after = run_faulty(
-        emulators, connect, tmp_path, device_with_fields, faults=Faults(corrupt_answer=36)
-    )
+def test_corrupted_answer(faulty_upload):
+    message = faulty_upload(faults=Faults(corrupt_answer=36))
     assert "bad answer from socket://127.0.0.1:" in message
     assert "to sWN field003: bad CoLa-B checksum" in message
     assert "the scanner is as it was" in message
-    assert after == before
 
 
-def test_wrong_password(emulators, connect, tmp_path, device_with_fields):
-    message, before, after = run_faulty(
-        emulators, connect, tmp_path, device_with_fields, password="not-the-password"
-    )
+def test_wrong_password(faulty_upload):
+    message = faulty_upload(password="not-the-password")
     assert message.startswith("login at level 3 (authorized client) refused by socket://")
     assert "wrong password" in message
     assert message.endswith("\nnothing was written: the scanner is as it was")
-    assert after == before
 
 
-def test_access_denied_part_way(emulators, connect, tmp_path, device_with_fields):
-    message, before, after = run_faulty(
-        emulators, connect, tmp_path, device_with_fields, deny_write=frozenset({"field001"})
-    )
+def test_access_denied_part_way(faulty_upload):
+    message = faulty_upload(deny_write=frozenset({"field001"}))
     assert message.startswith(
         "sWN field001 refused: sFA 0x0A variable write access denied (not logged in, or "
         "level too low)"
     )
     assert "wrote the previous field000 back and sent Run: the scanner is as it was" in message
-    assert after == before
 
 
-def test_level_too_low(emulators, connect, tmp_path, device_with_fields):
-    message, before, after = run_faulty(
-        emulators, connect, tmp_path, device_with_fields, password="main", level=2
-    )
+def test_level_too_low(faulty_upload):
+    message = faulty_upload(password="main", level=2)
     assert message.startswith("sWN field000 refused: sFA 0x0A")
     assert "nothing had been written; sent Run: the scanner is as it was" in message
-    assert after == before
 
 
-def test_timeout(emulators, connect, tmp_path, device_with_fields):
-    message, before, after = run_faulty(
-        emulators,
-        connect,
-        tmp_path,
-        device_with_fields,
-        timeout_s=0.5,
-        faults=Faults(delay_answer=(35, 1.5)),
-    )
+def test_timeout(faulty_upload):
+    message = faulty_upload(timeout_s=0.5, faults=Faults(delay_answer=(35, 1.5)))
     assert "no answer from socket://127.0.0.1:" in message
     assert "within 0.5 s to sWN field002" in message
     assert "the scanner is as it was" in message
-    assert after == before
 
 
-def test_meewriteall_lost_restores_and_saves_the_previous_fields(
-    emulators, connect, tmp_path, device_with_fields
-):
-    message, before, after = run_faulty(
-        emulators, connect, tmp_path, device_with_fields, faults=Faults(drop_after=52)
-    )
+def test_meewriteall_lost_restores_and_saves_the_previous_fields(faulty_upload):
+    message = faulty_upload(faults=Faults(drop_after=52))
     assert message.startswith("saving failed: connection to socket://")
     assert "to sMN mEEwriteall" in message
     assert "back and saved them and sent Run: the scanner is as it was" in message
-    assert after == before
 
 
-def test_wrong_dialect_answer(emulators, connect, tmp_path, device_with_fields):
-    message, before, after = run_faulty(
-        emulators, connect, tmp_path, device_with_fields, faults=Faults(wrong_dialect=True)
-    )
+def test_wrong_dialect_answer(faulty_upload):
+    message = faulty_upload(faults=Faults(wrong_dialect=True))
     assert "to sMN SetAccessMode: bytes outside a CoLa-B frame" in message
     assert "looks like a CoLa-A answer" in message and "--dialect a" in message
-    assert after == before
 
 
-def test_client_in_the_wrong_dialect_hears_nothing(
-    emulators, connect, tmp_path, device_with_fields
-):
-    message, before, after = run_faulty(
-        emulators, connect, tmp_path, device_with_fields, timeout_s=0.3, dialect="a"
-    )
+def test_client_in_the_wrong_dialect_hears_nothing(faulty_upload):
+    message = faulty_upload(timeout_s=0.3, dialect="a")
     assert "no answer from socket://127.0.0.1:" in message
     assert "within 0.3 s to sMN SetAccessMode" in message and "check --dialect" in message
-    assert after == before
 
 
 def test_nothing_listening(tmp_path, connect):
@@ -208,18 +184,9 @@ def test_ctrl_c_mid_write_restores(emulators, connect, tmp_path, device_with_fie
     assert device_with_fields.read_bytes() == persisted
 
 
-def test_timeout_on_a_pty_with_a_late_answer(emulators, connect, tmp_path, device_with_fields):
+def test_timeout_on_a_pty_with_a_late_answer(faulty_upload):
     """A serial line cannot be cut off: the late answer to sWN field002 arrives while the
     restore logs in again, and must be skipped, not taken for the login's answer."""
-    message, before, after = run_faulty(
-        emulators,
-        connect,
-        tmp_path,
-        device_with_fields,
-        timeout_s=0.5,
-        pty=True,
-        faults=Faults(delay_answer=(35, 0.8)),
-    )
+    message = faulty_upload(timeout_s=0.5, pty=True, faults=Faults(delay_answer=(35, 0.8)))
     assert "within 0.5 s to sWN field002" in message
     assert "wrote the previous field000, field001, field002 back and sent Run" in message
-    assert after == before

@@ -5,11 +5,11 @@ build folder."""
 from __future__ import annotations
 
 import shutil
-import textwrap
 from pathlib import Path
 
 import pytest
-from verifyhelpers import GENERATED, build
+from machinetext import build_text
+from verifyhelpers import GENERATED
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -18,7 +18,7 @@ ROOT = Path(__file__).resolve().parents[2]
 def builds(tmp_path_factory) -> dict[str, Path]:
     """Good builds: every generated machine (name -> output folder)."""
     base = tmp_path_factory.mktemp("verify-builds")
-    return {name: build(base, name, textwrap.dedent(text)) for name, text in GENERATED.items()}
+    return {name: build_text(base, name, text) for name, text in GENERATED.items()}
 
 
 @pytest.fixture

@@ -5,7 +5,6 @@ enclosures, sampled points for the regions."""
 from __future__ import annotations
 
 import math
-import textwrap
 
 import numpy as np
 import pytest
@@ -35,10 +34,26 @@ QUAD_SEGS = 128  # shapely buffers are inscribed: at most r (1 - cos(pi / 512)) 
 
 
 def machine(name: str, **replace):
-    text = textwrap.dedent(GENERATED[name])
+    text = GENERATED[name]
     for a, b in replace.items():
         text = text.replace(a, b)
     return check_machine_text(text, f"{name}.yaml")
+
+
+RAY = "margin: 0.2\n  footprint: ray"  # in place of "margin: 0.2": single-ray footprints
+
+
+def small_beams(wedge: bool):
+    """Beams of the small machine, with wedge footprints or single rays."""
+    return beams_of(machine("small", **({} if wedge else {"margin: 0.2": RAY})))
+
+
+def random_regions(beams, rng, n_fields: int, near_m: float, far_m: float, blank=slice(0)):
+    """Regions (measurement error 0.06 m) of n_fields random fields, each beam near_m to
+    far_m (whole mm) but the beams blank (no field)."""
+    dist = rng.uniform(near_m, far_m, (n_fields, beams.n)).round(3) * 1000
+    dist[:, blank] = 0
+    return make_regions(dist.astype(np.int64), beams, 0.06)
 
 
 def plane_units(beams, xy: np.ndarray) -> np.ndarray:
@@ -199,12 +214,9 @@ def test_tangent_quads_and_disks_make_the_hull():
 
 @pytest.mark.parametrize("wedge", [True, False])
 def test_slack_routines_match_shapely(wedge):
-    m = machine("small", **({} if wedge else {"margin: 0.2": "margin: 0.2\n  footprint: ray"}))
-    beams = beams_of(m)
+    beams = small_beams(wedge)
     rng = np.random.default_rng(11)
-    dist = rng.uniform(1.0, 4.0, (2, beams.n)).round(3) * 1000
-    dist[:, :100] = 0
-    regions = make_regions(dist.astype(np.int64), beams, 0.06)
+    regions = random_regions(beams, rng, 2, 1.0, 4.0, blank=slice(100))
     geo = beam_geometry(beams)
     px, py = beams.position_m
     centres = beams.position_m + rng.uniform(0.8, 2.5, (12, 1)) * np.stack(
@@ -234,11 +246,9 @@ def test_slack_routines_match_shapely(wedge):
 
 
 def test_rounded_slack_is_the_minimum_over_its_parts():
-    m = machine("small")
-    beams = beams_of(m)
+    beams = small_beams(wedge=True)
     rng = np.random.default_rng(2)
-    dist = rng.uniform(2.0, 3.0, (1, beams.n)).round(3) * 1000
-    regions = make_regions(dist.astype(np.int64), beams, 0.06)
+    regions = random_regions(beams, rng, 1, 2.0, 3.0)
     geo = beam_geometry(beams)
     px, py = beams.position_m
     pts = beams.position_m + np.array([1.2, -0.6]) + rng.normal(scale=0.2, size=(20, 6, 2))
@@ -289,12 +299,9 @@ def test_rounded_slack_skips_only_terms_its_disks_dominate(wedge):
     """rounded_slack_m looks only at the inner polygon's offset edges: the same slack as
     with its corners and chords too, on hulls near and across the field's edges, the
     field of view's edges and the scanner."""
-    m = machine("small", **({} if wedge else {"margin: 0.2": "margin: 0.2\n  footprint: ray"}))
-    beams = beams_of(m)
+    beams = small_beams(wedge)
     rng = np.random.default_rng(5)
-    dist = rng.uniform(1.0, 3.0, (2, beams.n)).round(3) * 1000
-    dist[:, :60] = 0
-    regions = make_regions(dist.astype(np.int64), beams, 0.06)
+    regions = random_regions(beams, rng, 2, 1.0, 3.0, blank=slice(60))
     geo = beam_geometry(beams)
     px, py = beams.position_m
     n = 400
@@ -323,12 +330,9 @@ def test_rounded_slack_skips_only_terms_its_disks_dominate(wedge):
 def test_region_lies_inside_the_true_field(name):
     """Points of the shapely region satisfy |x - P| <= rho on every beam whose closed
     wedge holds them; points well inside the true field are in the region."""
-    m = machine(name)
-    beams = beams_of(m)
+    beams = beams_of(machine(name))
     rng = np.random.default_rng(4)
-    dist = rng.uniform(1.0, 5.0, (1, beams.n)).round(3) * 1000
-    dist[0, 50:60] = 0
-    regions = make_regions(dist.astype(np.int64), beams, 0.06)
+    regions = random_regions(beams, rng, 1, 1.0, 5.0, blank=slice(50, 60))
     rho = regions.radius_m[0]
     ang = beams.plane_rad(rng.uniform(-0.5, beams.n - 0.5, 20000))
     r = rng.uniform(0, 5.2, 20000)
@@ -377,8 +381,7 @@ def test_grown_region_takes_what_leaves_by_less_than_its_resolution(wedge):
     exact check, not by shapely's polygon (it pokes out by the polygon's overshoot),
     within the grown region; pushed across the ray by more than the resolution it is
     not within."""
-    m = machine("small", **({} if wedge else {"margin: 0.2": "margin: 0.2\n  footprint: ray"}))
-    beams = beams_of(m)
+    beams = small_beams(wedge)
     i = beams.n // 2
     dist = np.full((1, beams.n), 4000, dtype=np.int64)
     dist[0, : i + 1] = 1000  # beams up to i reach 1 m, the rest 4 m

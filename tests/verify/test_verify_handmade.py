@@ -9,45 +9,31 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import textwrap
 from pathlib import Path
 
 import numpy as np
 import pytest
 import shapely
+from machinetext import capsule, machine_yaml, outlined, section
 from verifyhelpers import run_verify
 
 from fieldc.machine import check_machine_text
 
-MACHINE = """
-    name: handmade
-    arm:
-      joints:
-        - name: boom
-          range: [10, 50]
-          step: 10
-          link: {length: 1.5, width: 0.3}
-        - name: tool
-          range: [-60, 0]
-          step: 15
-          link:
-            length: 0.8
-            outline: [[0, -0.2], [0.8, 0], [0.3, 0.3]]
-    scanner:
-      model: LMS111
-      position: [-0.5, 0.8]
-      rotation: -90
-      resolution: 0.5
-    fields:
-      count: 3
-      margin: 0.1
-"""
+MACHINE = machine_yaml(
+    "handmade",
+    [
+        capsule("boom", [10, 50], 10, 1.5, 0.3),
+        outlined("tool", [-60, 0], 15, 0.8, [[0, -0.2], [0.8, 0], [0.3, 0.3]]),
+    ],
+    section("scanner", model="LMS111", position=[-0.5, 0.8], rotation=-90, resolution=0.5),
+    section("fields", count=3, margin=0.1),
+)
 SAMPLES = 11  # per joint per cell: 1.5 deg apart at most in the tool, 1 deg in the boom
 ALLOWANCE_M = 0.06  # > (0.5 deg + 0.75 deg) * (1.5 + 0.8 m) * pi / 180 = 0.05 m
 
 
 def handmade(folder: Path, *, footprint: str = "wedge", outside: str = "stop") -> dict:
-    text = textwrap.dedent(MACHINE).replace("margin: 0.1", f"margin: 0.1\n  footprint: {footprint}")
+    text = MACHINE.replace("margin: 0.1", f"margin: 0.1\n  footprint: {footprint}")
     text += f"outside: {outside}\n"
     m = check_machine_text(text, "handmade.yaml")
     edges = [
