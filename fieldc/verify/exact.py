@@ -72,15 +72,8 @@ def _pose_into(req, seg, radius, scan, cap) -> tuple:
     fieldc.verify.arm.beam_geometry, wedge footprints), as _scan_args makes it.
     Returns (fov overshoot in beam units, lowest and highest beam touched)."""
     px, py, geo, wedge = scan
-    rot, mirror, start, res, centre, fov_lo, fov_hi = (
-        geo[0],
-        geo[1],
-        geo[2],
-        geo[3],
-        geo[4],
-        geo[5],
-        geo[6],
-    )
+    rot, mirror, start, res, centre = geo[0], geo[1], geo[2], geo[3], geo[4]
+    fov_lo, fov_hi = geo[5], geo[6]
     n = req.shape[0]
     over = 0.0
     touched_lo, touched_hi = n, -1
