@@ -38,9 +38,10 @@ from fieldc.verify.swept import (
 )
 from fieldc.verify.zonotope import (
     first_order_hulls_into,
+    range_min_table,
     remainder_m,
     rounded_rings_flat,
-    rounded_slack_m,
+    rounded_slack_bounded_m,
 )
 
 CHUNK = 8192  # cells per work unit, at most
@@ -64,6 +65,7 @@ class Evaluator:
     def __init__(self, setup: Setup):
         self.s = setup
         self.geo = _geo(setup)
+        self.table = range_min_table(setup.regions.radius_m)
         self.pos = (float(setup.beams.position_m[0]), float(setup.beams.position_m[1]))
         self.links = setup.chain.n_joints
         self.counts = {"shapes": 0, "placed": 0, "shapely": 0, "exact_only": 0, "disputed": 0}
@@ -122,7 +124,9 @@ class Evaluator:
             regions = self._local.regions = s.regions.copy()
             self._local.scratch = Scratch()
         joints, phi = s.chain.frames(centres_deg)
-        cx = Context(s, regions, self.geo, self.pos, joints, phi, np.radians(halves_deg), field)
+        cx = Context(
+            s, regions, self.geo, self.table, self.pos, joints, phi, np.radians(halves_deg), field
+        )
         cx.scratch = self._local.scratch
         ok = np.ones((n, self.links), dtype=bool)
         slack = np.full((n, self.links), np.inf)
@@ -151,8 +155,8 @@ class Scratch:
 class Context:
     """One chunk of cells: their centre kinematics and half-widths, and the checks."""
 
-    def __init__(self, s: Setup, regions, geo, pos, joints, phi, h_rad, field):
-        self.s, self.regions, self.geo = s, regions, geo
+    def __init__(self, s: Setup, regions, geo, table, pos, joints, phi, h_rad, field):
+        self.s, self.regions, self.geo, self.table = s, regions, geo, table
         self.px, self.py = pos
         self.joints, self.phi, self.h, self.field = joints, phi, h_rad, field
         self.counts = {"shapes": 0, "placed": 0, "shapely": 0, "exact_only": 0, "disputed": 0}
@@ -165,6 +169,11 @@ class Context:
         count = self.scratch.take("count", (n,), np.int64)
         first_order_hulls_into(points, joints, ng, h, hull, count)
         return hull, count
+
+    def rounded_slack(self, hull, count, rho, rows) -> np.ndarray:
+        """zonotope.rounded_slack_m of the hulls (rows: their cells), by its bounded route."""
+        dview = self.scratch.take("dview", (hull.shape[1], 5))
+        return rounded_slack_bounded_m(hull, count, rho, *self.slack_args(rows), self.table, dview)
 
     def rounded(self, hull, count, rho, rows) -> np.ndarray:
         """Shapely polygons of the hulls rows dilated by rho: zonotope.rounded_polygons
@@ -251,7 +260,7 @@ class Context:
             float(s.fields_margin_m) + remainder_m(s.chain.lengths_m, m, far, h), MIN_RADIUS_M
         )
         hull, count = self.hulls(pts, self.joints[rows], m + 1, h)
-        exact = rounded_slack_m(hull, count, rho_z, *self.slack_args(rows))
+        exact = self.rounded_slack(hull, count, rho_z, rows)
         return self.judge(
             rows,
             exact,
@@ -278,7 +287,7 @@ class Context:
             )
             rho_z = np.maximum(pc.radius_m[p] + e, MIN_RADIUS_M)
             hull, count = self.hulls(np.stack([at, bt], axis=1), joints, m + 1, h)
-            exact = rounded_slack_m(hull, count, rho_z, *self.slack_args(rows))
+            exact = self.rounded_slack(hull, count, rho_z, rows)
             use_caps = np.zeros(len(rows), dtype=bool)
             ra = rb = None
             miss = np.flatnonzero(exact < 0.0)

@@ -30,6 +30,10 @@ from fieldc.verify.arm import device_units
 
 SEGMENTS = 64  # arc segments of a tapered capsule (its polygon has SEGMENTS + 2 corners)
 FLOAT_GUARD = 1e-12  # relative and absolute (metres) outward nudge of circumscribed corners
+# disk_terms' farthest points t lie within dist + rr + DISK_REACH_GUARD * (1 + dist) even as
+# rounded: t = b + sqrt(disc) errs by a few ulps of dist in b and by at most the root of
+# disc's rounding error (about 3e-8 dist) in the root; the guard is 30 times that
+DISK_REACH_GUARD = 1e-6
 
 
 def tapered_capsules_m(
@@ -158,6 +162,17 @@ def disk_slack_one(cx, cy, rr, rho, px, py, geo, wedge) -> float:
     """Radial slack of the disk (cx, cy, rr) in the field rho, exactly: on a disk the
     distance from P peaks in the centre's direction, elsewhere in a footprint only where
     its bounding rays leave the disk. -inf outside the field of view or around P."""
+    dist, u, lo, hi = disk_view(cx, cy, rr, px, py, geo)
+    if not dist > -np.inf:
+        return -np.inf
+    return disk_terms(cx, cy, rr, dist, u, lo, hi, rho, px, py, geo, wedge)
+
+
+@nb.njit(cache=True, inline="always")
+def disk_view(cx, cy, rr, px, py, geo):
+    """How the scanner sees the disk (cx, cy, rr): its centre's distance, the centre's
+    beam units u and the disk's span lo..hi in beam units; dist -inf when the disk holds
+    the scanner or leaves the field of view (its slack is -inf then)."""
     rot, mirror, start, res, centre, fov_lo, fov_hi = (
         geo[0],
         geo[1],
@@ -167,15 +182,34 @@ def disk_slack_one(cx, cy, rr, rho, px, py, geo, wedge) -> float:
         geo[5],
         geo[6],
     )
-    n_beams = rho.shape[0]
     dist = math.hypot(cx - px, cy - py)
     if dist <= rr:
-        return -np.inf
+        return -np.inf, 0.0, 0.0, 0.0
     u = device_units(px, py, cx, cy, rot, mirror, start, res, centre)
     half = math.degrees(math.asin(rr / dist)) / res
     lo, hi = u - half, u + half
     if lo < fov_lo or hi > fov_hi:
-        return -np.inf
+        return -np.inf, 0.0, 0.0, 0.0
+    return dist, u, lo, hi
+
+
+@nb.njit(cache=True, inline="always")
+def disk_beams(u, lo, hi, n_beams, wedge):
+    """The beams a0..a1 (inclusive; none when a0 > a1) whose radii disk_terms reads."""
+    if wedge:
+        a0 = min(math.ceil(u - 0.5), math.ceil(lo + 0.5) - 1)
+        a1 = max(math.floor(u + 0.5), math.floor(hi + 0.5))
+    else:
+        a0, a1 = math.ceil(lo), math.floor(hi)
+    return max(0, a0), min(n_beams - 1, a1)
+
+
+@nb.njit(cache=True, inline="always")
+def disk_terms(cx, cy, rr, dist, u, lo, hi, rho, px, py, geo, wedge) -> float:
+    """disk_slack_one of a disk in view (disk_view): the minimum of rho_i - t over its
+    farthest points t in each footprint, every t at most dist + rr (up to rounding:
+    DISK_REACH_GUARD) and every i within disk_beams."""
+    n_beams = rho.shape[0]
     slack = np.inf
     if wedge:
         for i in range(max(0, math.ceil(u - 0.5)), min(n_beams - 1, math.floor(u + 0.5)) + 1):

@@ -29,7 +29,15 @@ import math
 import numba as nb
 import numpy as np
 
-from fieldc.verify.swept import FLOAT_GUARD, disk_slack_one, poly_slack_one
+from fieldc.verify.swept import (
+    DISK_REACH_GUARD,
+    FLOAT_GUARD,
+    disk_beams,
+    disk_slack_one,
+    disk_terms,
+    disk_view,
+    poly_slack_one,
+)
 
 
 def remainder_m(
@@ -268,5 +276,98 @@ def rounded_slack_m(hull, count, rho, field, radius_m, px, py, geo, wedge):
                 ring[w + 1, 0], ring[w + 1, 1] = hull[q, nxt, 0] + nx, hull[q, nxt, 1] + ny
                 w += 2
             s = min(s, poly_slack_one(ring, w, f, px, py, geo, wedge, units, True))
+        out[q] = s
+    return out
+
+
+def range_min_table(radius_m: np.ndarray) -> np.ndarray:
+    """Per field the smallest radius of every run of beams (a sparse table): radius_m
+    (n_fields, n_beams) -> (n_fields, levels, n_beams), [f, l, i] = min of beams
+    i .. i + 2**l - 1 (clipped at the last beam)."""
+    n_fields, n_beams = radius_m.shape
+    levels = max(1, int(n_beams).bit_length())
+    out = np.empty((n_fields, levels, n_beams))
+    out[:, 0] = radius_m
+    for lv in range(1, levels):
+        w = 1 << (lv - 1)
+        out[:, lv] = out[:, lv - 1]
+        out[:, lv, : n_beams - w] = np.minimum(out[:, lv - 1, : n_beams - w], out[:, lv - 1, w:])
+    return out
+
+
+@nb.njit(cache=True, inline="always")
+def _range_min(table, f, a, b) -> float:
+    """min of field f's radii over beams a..b (a <= b), from range_min_table."""
+    lv = 0
+    while (2 << lv) <= b - a + 1:
+        lv += 1
+    return min(table[f, lv, a], table[f, lv, b - (1 << lv) + 1])
+
+
+@nb.njit(cache=True, nogil=True)
+def rounded_slack_bounded_m(hull, count, rho, field, radius_m, px, py, geo, wedge, table, dview):
+    """rounded_slack_m, the same numbers with less work: every term a disk contributes
+    is rho_i - t with t <= dist + rho + DISK_REACH_GUARD (1 + dist) and i among its beams
+    (fieldc.verify.swept.disk_beams), so it is at least that disk's bound, the smallest
+    radius there (table: range_min_table(radius_m)) minus that reach. A disk whose bound
+    exceeds the slack found so far cannot lower it and its terms are not taken; the
+    disks go in order of their bounds, after the offset edges. A disk that holds the
+    scanner or leaves the view makes the slack -inf, as there. dview: scratch
+    (>= cap, 5)."""
+    n = hull.shape[0]
+    cap = hull.shape[1]
+    out = np.empty(n)
+    ring = np.empty((2 * cap, 2))
+    units = np.empty(2 * cap + 1)
+    n_beams = radius_m.shape[1]
+    for q in range(n):
+        k = count[q]
+        fq = field[q]
+        f = radius_m[fq]
+        rq = rho[q]
+        s = np.inf
+        for v in range(k):
+            dist, u, lo, hi = disk_view(hull[q, v, 0], hull[q, v, 1], rq, px, py, geo)
+            if not dist > -np.inf:
+                s = -np.inf
+                break
+            a0, a1 = disk_beams(u, lo, hi, n_beams, wedge)
+            bound = np.inf
+            if a0 <= a1:
+                reach = dist + rq + DISK_REACH_GUARD * (1.0 + dist)
+                bound = _range_min(table, fq, a0, a1) - reach
+            dview[v, 0], dview[v, 1], dview[v, 2], dview[v, 3] = dist, u, lo, hi
+            dview[v, 4] = bound
+        if s > -np.inf:
+            if k >= 2:
+                w = 0
+                for v in range(k):
+                    nxt = (v + 1) % k
+                    ex, ey = hull[q, nxt, 0] - hull[q, v, 0], hull[q, nxt, 1] - hull[q, v, 1]
+                    ln = math.hypot(ex, ey)
+                    nx, ny = ey / ln * rq, -ex / ln * rq
+                    ring[w, 0], ring[w, 1] = hull[q, v, 0] + nx, hull[q, v, 1] + ny
+                    ring[w + 1, 0], ring[w + 1, 1] = hull[q, nxt, 0] + nx, hull[q, nxt, 1] + ny
+                    w += 2
+                s = min(s, poly_slack_one(ring, w, f, px, py, geo, wedge, units, True))
+            for v in range(k):
+                if dview[v, 4] <= s:
+                    s = min(
+                        s,
+                        disk_terms(
+                            hull[q, v, 0],
+                            hull[q, v, 1],
+                            rq,
+                            dview[v, 0],
+                            dview[v, 1],
+                            dview[v, 2],
+                            dview[v, 3],
+                            f,
+                            px,
+                            py,
+                            geo,
+                            wedge,
+                        ),
+                    )
         out[q] = s
     return out

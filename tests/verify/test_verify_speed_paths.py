@@ -261,3 +261,51 @@ def test_one_thread_and_many_give_the_same_numbers(monkeypatch):
     for a, b in zip(serial_ex, exact.pose_excess_at(*args), strict=True):
         assert np.array_equal(a, b)
     assert np.array_equal(serial_seg, s.segments_m(poses))
+
+
+@pytest.mark.parametrize(
+    ("name", "replace"), [("small", {}), ("ray", {}), ("small", SCANNER_IN_THE_WAY)]
+)
+def test_bounded_rounded_slack_is_the_plain_slack(name, replace):
+    """rounded_slack_bounded_m skips the disks whose bound says they cannot lower the
+    slack: the same numbers as rounded_slack_m, bit for bit, with radii down to
+    MIN_RADIUS_M, fields with beams that protect nothing, shapes that hold the scanner or
+    leave the field of view, and point hulls."""
+    from fieldc.verify.arm import beam_geometry
+    from fieldc.verify.zonotope import range_min_table, rounded_slack_bounded_m, rounded_slack_m
+
+    s = _synthetic_setup(name, 5, **replace)
+    rng = np.random.default_rng(8)
+    n = 3000
+    p = s.beams.position_m
+    pts = p + rng.uniform(-3.0, 3.0, size=(n, 4, 2))
+    joints = p + rng.uniform(-4.0, 4.0, size=(n, 5, 2))
+    h = rng.uniform(0.0, 0.03, size=(n, 4))
+    h[: n // 10] = 0.0
+    pts[: n // 20, 1:] = pts[: n // 20, :1]
+    hull, count = first_order_hulls(pts, joints, 4, h)
+    rho = rng.uniform(1e-6, 0.5, size=n)
+    rho[rng.random(n) < 0.1] = 1e-6
+    radius = s.regions.radius_m.copy()
+    field = rng.integers(0, len(radius), size=n)
+    geo = beam_geometry(s.beams)
+    args = (field, radius, float(p[0]), float(p[1]), geo, s.beams.wedge)
+    want = rounded_slack_m(hull, count, rho, *args)
+    got = rounded_slack_bounded_m(
+        hull, count, rho, *args, range_min_table(radius), np.empty((hull.shape[1], 5))
+    )
+    assert np.array_equal(got, want)
+    assert (want == -np.inf).any() and (want < 0).any() and (want > 0).any()
+    assert (count == 1).any()
+    # the table: every run's minimum
+    table = range_min_table(radius)
+    from fieldc.verify.zonotope import _range_min
+
+    for f, a, b in zip(
+        rng.integers(0, len(radius), 200),
+        rng.integers(0, radius.shape[1], 200),
+        rng.integers(0, radius.shape[1], 200),
+        strict=True,
+    ):
+        a, b = min(a, b), max(a, b)
+        assert _range_min(table, f, a, b) == radius[f, a : b + 1].min()
