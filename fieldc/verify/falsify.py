@@ -85,29 +85,39 @@ def _corner_fields(cells, counts, fill):
     for j in range(n_joints):
         n_points *= shape[j]
     n_around = 1 << n_joints
+    # cell flat index strides, and what each corner offset o subtracts: bit
+    # n_joints - 1 - j of o set means the cell below the point on joint j
+    stride = np.ones(n_joints, dtype=np.int64)
+    for j in range(n_joints - 2, -1, -1):
+        stride[j] = stride[j + 1] * counts[j + 1]
+    below = np.zeros(n_around, dtype=np.int64)
+    for o in range(n_around):
+        for j in range(n_joints):
+            below[o] += ((o >> (n_joints - 1 - j)) & 1) * stride[j]
     per_point = np.zeros(n_points, dtype=np.int64)
     n_chunks = 64
     per = (n_points + n_chunks - 1) // n_chunks
     for chunk in nb.prange(n_chunks):
         found = np.empty(n_around, dtype=np.int64)
-        g = np.zeros(n_joints, dtype=np.int64)
         for p in range(chunk * per, min(n_points, (chunk + 1) * per)):
             rest = p
+            at = 0  # the point's own cell index (its joints' indices as a cell's)
+            first = 0  # offsets that must take the cell below: the point is a last edge
+            never = 0  # offsets that must not: the point is a first edge
             for j in range(n_joints - 1, -1, -1):
-                g[j] = rest % shape[j]
+                g = rest % shape[j]
                 rest //= shape[j]
+                at += g * stride[j]
+                bit = 1 << (n_joints - 1 - j)
+                if g == counts[j]:
+                    first |= bit
+                if g == 0:
+                    never |= bit
             k = 0
             for o in range(n_around):
-                flat = 0
-                inside = True
-                for j in range(n_joints):
-                    c = g[j] - ((o >> (n_joints - 1 - j)) & 1)
-                    if c < 0 or c >= counts[j]:
-                        inside = False
-                        break
-                    flat = flat * counts[j] + c
-                if not inside:
+                if (o & first) != first or (o & never) != 0:
                     continue
+                flat = at - below[o]
                 f = cells[flat]
                 i = k  # insert f into found[:k], ascending, once
                 while i > 0 and found[i - 1] > f:
