@@ -130,9 +130,8 @@ class Evaluator:
         cx.scratch = self._local.scratch
         ok = np.ones((n, self.links), dtype=bool)
         slack = np.full((n, self.links), np.inf)
-        all_rows = np.arange(n)
         for m in links:
-            ok[:, m], slack[:, m] = cx.link(m, all_rows)
+            ok[:, m], slack[:, m] = cx.link(m, cx.all_rows)
         return ok, slack, cx.counts
 
 
@@ -161,6 +160,11 @@ class Context:
         self.joints, self.phi, self.h, self.field = joints, phi, h_rad, field
         self.counts = {"shapes": 0, "placed": 0, "shapely": 0, "exact_only": 0, "disputed": 0}
         self.scratch = Scratch()
+        self.all_rows = np.arange(len(field))
+
+    def rows_of(self, a: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """a[rows], without the copy when rows are all the chunk's cells (all_rows)."""
+        return a if rows is self.all_rows else a[rows]
 
     def hulls(self, points, joints, ng, h):
         """first_order_hulls into this worker's buffers (valid until the next call)."""
@@ -188,7 +192,7 @@ class Context:
 
     def slack_args(self, rows):
         return (
-            self.field[rows],
+            self.rows_of(self.field, rows),
             self.regions.radius_m,
             self.px,
             self.py,
@@ -251,15 +255,15 @@ class Context:
         verts = outline.vertices_m
         if not _convex(verts):
             return np.zeros(len(rows), dtype=bool), np.full(len(rows), -np.inf)
-        h = self.h[rows]
+        h, joints = self.rows_of(self.h, rows), self.rows_of(self.joints, rows)
         pts = np.ascontiguousarray(
-            to_plane(self.joints[rows], self.phi[rows], np.full(len(verts), m), verts)
+            to_plane(joints, self.rows_of(self.phi, rows), np.full(len(verts), m), verts)
         )
         far = float(np.hypot(verts[:, 0], verts[:, 1]).max())
         rho_z = np.maximum(
             float(s.fields_margin_m) + remainder_m(s.chain.lengths_m, m, far, h), MIN_RADIUS_M
         )
-        hull, count = self.hulls(pts, self.joints[rows], m + 1, h)
+        hull, count = self.hulls(pts, joints, m + 1, h)
         exact = self.rounded_slack(hull, count, rho_z, rows)
         return self.judge(
             rows,
@@ -272,7 +276,7 @@ class Context:
         tapered capsule of the motion bound. All pieces must fit."""
         s, pc = self.s, self.s.pieces
         ids = np.flatnonzero(pc.link == m)
-        joints, phi, h = self.joints[rows], self.phi[rows], self.h[rows]
+        joints, phi, h = (self.rows_of(a, rows) for a in (self.joints, self.phi, self.h))
         link = pc.link[ids]
         a = to_plane(joints, phi, link, pc.va_m[ids])
         b = to_plane(joints, phi, link, pc.vb_m[ids])
