@@ -177,7 +177,8 @@ class Context:
     def rounded_slack(self, hull, count, rho, rows) -> np.ndarray:
         """zonotope.rounded_slack_m of the hulls (rows: their cells), by its bounded route."""
         dview = self.scratch.take("dview", (hull.shape[1], 5))
-        return rounded_slack_bounded_m(hull, count, rho, *self.slack_args(rows), self.table, dview)
+        args = (*self.slack_args(rows), self.table, dview)
+        return rounded_slack_bounded_m(hull, count, rho, *args)
 
     def rounded(self, hull, count, rho, rows) -> np.ndarray:
         """Shapely polygons of the hulls rows dilated by rho: zonotope.rounded_polygons

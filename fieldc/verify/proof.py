@@ -196,7 +196,7 @@ def prove(
             links_of = {b: [m for m in range(n_joints) if b >> m & 1] for b, _ in groups}
             jobs = [((c2[rows2], h2[rows2]), f2[rows2], links_of[b]) for b, rows2 in groups]
             for (b, rows2), (o, sk) in zip(groups, ev.run_many(jobs), strict=True):
-                links = links_of[b]
+                links = np.array(links_of[b], dtype=np.int64)
                 ok2[np.ix_(rows2, links)] = o[:, links]
                 sl2[np.ix_(rows2, links)] = sk[:, links]
             fine = ok2.all(axis=1)
