@@ -44,7 +44,7 @@ from fieldc.verify.zonotope import (
     rounded_slack_bounded_m,
 )
 
-CHUNK = 8192  # cells per work unit, at most
+CHUNK = 2048  # cells per work unit, at most (its buffers stay in the caches: 8192 took 10% longer)
 MIN_CHUNK = 256  # cells per work unit, at least (smaller batches are split 4 per worker)
 MIN_RADIUS_M = 1e-6  # keeps every polygon two-dimensional
 DISPUTE_M = RESOLUTION_M  # shapely's resolution: a polygon leaving the region by more is disputed
