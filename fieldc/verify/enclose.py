@@ -38,12 +38,13 @@ from fieldc.verify.swept import (
 )
 from fieldc.verify.zonotope import (
     first_order_hulls_into,
+    range_min_table,
     remainder_m,
     rounded_rings_flat,
-    rounded_slack_m,
+    rounded_slack_bounded_m,
 )
 
-CHUNK = 8192  # cells per work unit, at most
+CHUNK = 2048  # cells per work unit, at most (its buffers stay in the caches: 8192 took 10% longer)
 MIN_CHUNK = 256  # cells per work unit, at least (smaller batches are split 4 per worker)
 MIN_RADIUS_M = 1e-6  # keeps every polygon two-dimensional
 DISPUTE_M = RESOLUTION_M  # shapely's resolution: a polygon leaving the region by more is disputed
@@ -64,6 +65,7 @@ class Evaluator:
     def __init__(self, setup: Setup):
         self.s = setup
         self.geo = _geo(setup)
+        self.table = range_min_table(setup.regions.radius_m)
         self.pos = (float(setup.beams.position_m[0]), float(setup.beams.position_m[1]))
         self.links = setup.chain.n_joints
         self.counts = {"shapes": 0, "placed": 0, "shapely": 0, "exact_only": 0, "disputed": 0}
@@ -122,13 +124,14 @@ class Evaluator:
             regions = self._local.regions = s.regions.copy()
             self._local.scratch = Scratch()
         joints, phi = s.chain.frames(centres_deg)
-        cx = Context(s, regions, self.geo, self.pos, joints, phi, np.radians(halves_deg), field)
+        cx = Context(
+            s, regions, self.geo, self.table, self.pos, joints, phi, np.radians(halves_deg), field
+        )
         cx.scratch = self._local.scratch
         ok = np.ones((n, self.links), dtype=bool)
         slack = np.full((n, self.links), np.inf)
-        all_rows = np.arange(n)
         for m in links:
-            ok[:, m], slack[:, m] = cx.link(m, all_rows)
+            ok[:, m], slack[:, m] = cx.link(m, cx.all_rows)
         return ok, slack, cx.counts
 
 
@@ -151,12 +154,17 @@ class Scratch:
 class Context:
     """One chunk of cells: their centre kinematics and half-widths, and the checks."""
 
-    def __init__(self, s: Setup, regions, geo, pos, joints, phi, h_rad, field):
-        self.s, self.regions, self.geo = s, regions, geo
+    def __init__(self, s: Setup, regions, geo, table, pos, joints, phi, h_rad, field):
+        self.s, self.regions, self.geo, self.table = s, regions, geo, table
         self.px, self.py = pos
         self.joints, self.phi, self.h, self.field = joints, phi, h_rad, field
         self.counts = {"shapes": 0, "placed": 0, "shapely": 0, "exact_only": 0, "disputed": 0}
         self.scratch = Scratch()
+        self.all_rows = np.arange(len(field))
+
+    def rows_of(self, a: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """a[rows], without the copy when rows are all the chunk's cells (all_rows)."""
+        return a if rows is self.all_rows else a[rows]
 
     def hulls(self, points, joints, ng, h):
         """first_order_hulls into this worker's buffers (valid until the next call)."""
@@ -165,6 +173,12 @@ class Context:
         count = self.scratch.take("count", (n,), np.int64)
         first_order_hulls_into(points, joints, ng, h, hull, count)
         return hull, count
+
+    def rounded_slack(self, hull, count, rho, rows) -> np.ndarray:
+        """zonotope.rounded_slack_m of the hulls (rows: their cells), by its bounded route."""
+        dview = self.scratch.take("dview", (hull.shape[1], 5))
+        args = (*self.slack_args(rows), self.table, dview)
+        return rounded_slack_bounded_m(hull, count, rho, *args)
 
     def rounded(self, hull, count, rho, rows) -> np.ndarray:
         """Shapely polygons of the hulls rows dilated by rho: zonotope.rounded_polygons
@@ -179,7 +193,7 @@ class Context:
 
     def slack_args(self, rows):
         return (
-            self.field[rows],
+            self.rows_of(self.field, rows),
             self.regions.radius_m,
             self.px,
             self.py,
@@ -242,16 +256,16 @@ class Context:
         verts = outline.vertices_m
         if not _convex(verts):
             return np.zeros(len(rows), dtype=bool), np.full(len(rows), -np.inf)
-        h = self.h[rows]
+        h, joints = self.rows_of(self.h, rows), self.rows_of(self.joints, rows)
         pts = np.ascontiguousarray(
-            to_plane(self.joints[rows], self.phi[rows], np.full(len(verts), m), verts)
+            to_plane(joints, self.rows_of(self.phi, rows), np.full(len(verts), m), verts)
         )
         far = float(np.hypot(verts[:, 0], verts[:, 1]).max())
         rho_z = np.maximum(
             float(s.fields_margin_m) + remainder_m(s.chain.lengths_m, m, far, h), MIN_RADIUS_M
         )
-        hull, count = self.hulls(pts, self.joints[rows], m + 1, h)
-        exact = rounded_slack_m(hull, count, rho_z, *self.slack_args(rows))
+        hull, count = self.hulls(pts, joints, m + 1, h)
+        exact = self.rounded_slack(hull, count, rho_z, rows)
         return self.judge(
             rows,
             exact,
@@ -263,7 +277,7 @@ class Context:
         tapered capsule of the motion bound. All pieces must fit."""
         s, pc = self.s, self.s.pieces
         ids = np.flatnonzero(pc.link == m)
-        joints, phi, h = self.joints[rows], self.phi[rows], self.h[rows]
+        joints, phi, h = (self.rows_of(a, rows) for a in (self.joints, self.phi, self.h))
         link = pc.link[ids]
         a = to_plane(joints, phi, link, pc.va_m[ids])
         b = to_plane(joints, phi, link, pc.vb_m[ids])
@@ -278,7 +292,7 @@ class Context:
             )
             rho_z = np.maximum(pc.radius_m[p] + e, MIN_RADIUS_M)
             hull, count = self.hulls(np.stack([at, bt], axis=1), joints, m + 1, h)
-            exact = rounded_slack_m(hull, count, rho_z, *self.slack_args(rows))
+            exact = self.rounded_slack(hull, count, rho_z, rows)
             use_caps = np.zeros(len(rows), dtype=bool)
             ra = rb = None
             miss = np.flatnonzero(exact < 0.0)
