@@ -275,6 +275,16 @@ def test_block_levels_nest_and_end_with_every_cell_alone(counts):
         # every fine block lies inside one coarse block
         pairs = np.unique(np.stack([fine, coarse], axis=1), axis=0)
         assert len(pairs) == fine.max() + 1
+    # the plain numpy route: every cell's block index in the grid of blocks, compacted
+    idx = np.indices(counts).reshape(len(counts), -1).T
+    factors = [np.ones(len(counts), dtype=np.int64)]
+    while len(factors) < len(levels):
+        nblk = -(-np.asarray(counts) // factors[-1])
+        factors.append(np.where(nblk >= 4, 2 * factors[-1], factors[-1]))
+    for level, f in zip(levels, reversed(factors), strict=True):
+        shape = tuple(int(x) for x in -(-np.asarray(counts) // f))
+        ids = np.ravel_multi_index(tuple((idx // f).T), shape)
+        assert np.array_equal(level, np.unique(ids, return_inverse=True)[1].ravel())
 
 
 # ---- groups: count, non-empty, deterministic ---------------------------------------------

@@ -13,8 +13,9 @@ COARSE_BLOCKS = 65536  # the local search starts on at most about this many bloc
 def block_levels(counts: tuple[int, ...]) -> list[np.ndarray]:
     """Block of every cell per level, coarsest first: [(n_cells,) int64 block ids, ...],
     the last level every cell alone. Each coarser level doubles the block width of every
-    joint that still has at least 4 blocks, until at most COARSE_BLOCKS blocks remain."""
-    idx = np.indices(counts).reshape(len(counts), -1).T
+    joint that still has at least 4 blocks, until at most COARSE_BLOCKS blocks remain.
+    A level's ids are its blocks' C-order indices (every block holds a cell, so they are
+    dense), computed in one compiled pass without the interpreter lock."""
     factors = [np.ones(len(counts), dtype=np.int64)]
     while True:
         f = factors[-1]
@@ -22,16 +23,34 @@ def block_levels(counts: tuple[int, ...]) -> list[np.ndarray]:
         if np.prod(nblk) <= COARSE_BLOCKS or not (nblk >= 4).any():
             break
         factors.append(np.where(nblk >= 4, 2 * f, f))
-    levels = []
-    for f in reversed(factors):
-        shape = tuple(int(x) for x in -(-np.asarray(counts) // f))
-        levels.append(np.ravel_multi_index(tuple((idx // f).T), shape).astype(np.int64))
-    return [_compact(b) for b in levels]
+    sizes = np.asarray(counts, dtype=np.int64)
+    return [_level(sizes, f.astype(np.int64)) for f in reversed(factors)]
 
 
-def _compact(block: np.ndarray) -> np.ndarray:
-    _, inv = np.unique(block, return_inverse=True)
-    return inv.astype(np.int64).ravel()
+@nb.njit(cache=True, nogil=True)
+def _level(counts, f):
+    """Every cell's block (C order over cells and blocks), blocks f[j] cells wide on joint
+    j: (prod(counts),) int64."""
+    n_j = counts.shape[0]
+    shape = (counts + f - 1) // f
+    n = 1
+    for j in range(n_j):
+        n *= counts[j]
+    out = np.empty(n, dtype=np.int64)
+    idx = np.zeros(n_j, dtype=np.int64)
+    for q in range(n):
+        b = 0
+        for j in range(n_j):
+            b = b * shape[j] + idx[j] // f[j]
+        out[q] = b
+        j = n_j - 1
+        while j >= 0:  # the next cell in C order: the last joint fastest
+            idx[j] += 1
+            if idx[j] < counts[j]:
+                break
+            idx[j] = 0
+            j -= 1
+    return out
 
 
 def _coarser(finest: np.ndarray, n_finest: int, block: np.ndarray) -> np.ndarray:
