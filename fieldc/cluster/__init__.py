@@ -137,8 +137,6 @@ def refine_groups(
         levels.pop()
     finest = levels[-1]
     n_finest = int(finest.max()) + 1
-    # before the profiles: its temporaries would otherwise add to the build's peak memory
-    com = centre_of_mass_m(machine.arm, centres_deg)
 
     # progress: half for the requirements, half for the levels of the search
     reported = [0.0]  # of the requirements' half of the progress
@@ -158,6 +156,10 @@ def refine_groups(
         corners = profiles(exact=True, scale=1.0 - reported[0])  # what progress is left
     profiles_mm = _beams_in_use(corners.mm)
     del corners  # profiles_mm is its array, compacted: no other reference may remain
+    # after the profiles: the background imports (fieldc.preload) are mostly done by then
+    # and no longer contend for the interpreter lock with its numpy steps (chunked, so its
+    # temporaries stay small)
+    com = centre_of_mass_m(machine.arm, centres_deg)
     k = max(1, min(count, n))
     group = None
     for depth, block in enumerate(levels):
