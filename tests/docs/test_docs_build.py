@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from conftest import DOCS, ROOT
+from docspages import DOCS, ROOT
 
 MKDOCS = Path(sys.executable).parent / "mkdocs"
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 import re
 
 import pytest
-from conftest import page_paths, shown
+from docspages import page_paths, shown
 
 from docsgen.cmdline import CommandLineError, check_args, fieldc_invocations
 from docsgen.markdown import read_page

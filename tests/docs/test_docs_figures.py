@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import re
 
-from conftest import DOCS, README, ROOT, page_paths
+from docspages import DOCS, README, ROOT, page_paths
 from machinetext import TINY3_FIELDS, TINY3_JOINTS, machine_yaml, section
 
 from docsgen import figures

@@ -11,7 +11,7 @@ from fractions import Fraction
 
 import click
 import pytest
-from conftest import README
+from docspages import README
 
 from docsgen import catalog, commands, machine_ref
 from docsgen.markers import expand

@@ -7,7 +7,7 @@ from __future__ import annotations
 from pathlib import Path
 from urllib.parse import unquote, urlsplit
 
-from conftest import page_paths, shown
+from docspages import page_paths, shown
 
 from docsgen.markdown import Page, read_page
 from docsgen.markers import expand

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from conftest import ROOT, page_paths, shown
+from docspages import ROOT, page_paths, shown
 
 from docsgen.markdown import Block, read_page
 from fieldc.errors import InputError
