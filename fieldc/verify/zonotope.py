@@ -311,7 +311,7 @@ def rounded_slack_bounded_m(hull, count, rho, field, radius_m, px, py, geo, wedg
     (fieldc.verify.swept.disk_beams), so it is at least that disk's bound, the smallest
     radius there (table: range_min_table(radius_m)) minus that reach. A disk whose bound
     exceeds the slack found so far cannot lower it and its terms are not taken; the
-    disks go in order of their bounds, after the offset edges. A disk that holds the
+    disks go in corner order, after the offset edges. A disk that holds the
     scanner or leaves the view makes the slack -inf, as there. dview: scratch
     (>= cap, 5)."""
     n = hull.shape[0]
