@@ -154,8 +154,71 @@ def _norms(va, vb):
     return out
 
 
+ALL, ARM, LAST = 0, 1, 2  # the pieces _pieces_into takes: all, all but the last link's, its
+
+
 @nb.njit(cache=True)
 def _cell_requirements(c, h, bounded, arm, geo, ub, uc, scratch, enough, want_near):
+    """Requirements of one cell (bounded) or pose (not bounded) into buf: _pieces_into of
+    all pieces (see there)."""
+    return _pieces_into(c, h, bounded, arm, geo, ub, uc, scratch, enough, want_near, ALL,
+                        geo[4], -1)  # fmt: skip
+
+
+@nb.njit(cache=True)
+def _memo(n_beams, n_joints):
+    """A thread's memo of _requirements: key (2 n_joints + 2,) float64 (the centre's and
+    the half-widths' joints, the tag, the nearest distance), values (n_beams,), who
+    (n_beams,) int64, ints (4,) int64 (valid, lo, hi, status)."""
+    return (
+        np.zeros(2 * n_joints + 2),
+        np.full(n_beams, NONE),
+        np.zeros(n_beams, dtype=np.int64),
+        np.zeros(4, dtype=np.int64),
+    )
+
+
+@nb.njit(cache=True)
+def _requirements(c, h, bounded, arm, geo, ub, uc, scratch, enough, want_near, memo, tag):
+    """_cell_requirements, the pieces of every link but the last taken from memo when the
+    cell memo last saw had the same centre and half-widths on the joints before the last
+    and the same tag (a bounded pass's group, whose `enough` those pieces' bounds depend
+    on): those pieces depend on nothing else, and in a C-ordered grid they repeat along
+    the last joint. The same results bit for bit (buf, who where buf holds a value,
+    work, status, near); a pass keeps one memo per thread (_memo)."""
+    key, vals, whos, ints = memo
+    n_j = c.shape[0]
+    last = n_j - 1
+    hit = ints[0] != 0 and key[2 * n_j] == tag
+    j = 0
+    while hit and j < last:
+        hit = key[j] == c[j] and key[n_j + j] == h[j]
+        j += 1
+    buf, who = scratch[0], scratch[1]
+    if hit:
+        lo, hi, st, nr = ints[1], ints[2], ints[3], key[2 * n_j + 1]
+        for i in range(lo, hi + 1):
+            buf[i] = vals[i]
+            who[i] = whos[i]
+    else:
+        lo, hi, st, nr = _pieces_into(c, h, bounded, arm, geo, ub, uc, scratch, enough,
+                                      want_near, ARM, geo[4], -1)  # fmt: skip
+        for j in range(last):
+            key[j] = c[j]
+            key[n_j + j] = h[j]
+        key[2 * n_j] = tag
+        key[2 * n_j + 1] = nr
+        for i in range(lo, hi + 1):
+            vals[i] = buf[i]
+            whos[i] = who[i]
+        ints[0], ints[1], ints[2], ints[3] = 1, lo, hi, st
+    lo2, hi2, st2, nr2 = _pieces_into(c, h, bounded, arm, geo, ub, uc, scratch, enough,
+                                      want_near, LAST, lo, hi)  # fmt: skip
+    return lo2, hi2, st | st2, min(nr, nr2)
+
+
+@nb.njit(cache=True)
+def _pieces_into(c, h, bounded, arm, geo, ub, uc, scratch, enough, want_near, part, lo0, hi0):
     """Requirements of one cell (bounded) or pose (not bounded) into buf (n_beams,),
     NONE where nothing; who[i] = the piece that set buf[i] (the first in piece order
     among equal values); work[s, j] = joint j's share of piece s's displacement. buf,
@@ -166,6 +229,10 @@ def _cell_requirements(c, h, bounded, arm, geo, ub, uc, scratch, enough, want_ne
     cannot change by it (pass -inf everywhere to always take the smaller bound).
     Returns (lo, hi, status, near): the beam range written, status bits, and the
     nearest distance from P to any piece (inf unless want_near).
+    part: the pieces taken, ALL, ARM (those of every link but the last) or LAST (the
+    last link's); lo0..hi0 (n_beams, -1 for none): where buf already holds other pieces'
+    maxima (who theirs), folded into as if those pieces came first. Split into parts the
+    results are the same: buf is their maximum either way (ties to the first piece).
 
     The pieces are visited farthest capsule first (the order changes no result: max and
     min are exact, ties go to the lower piece); a beam where a piece's capsule provably
@@ -178,14 +245,18 @@ def _cell_requirements(c, h, bounded, arm, geo, ub, uc, scratch, enough, want_ne
     kin = _kinematics(c, h, bounded, lengths, base, sc, n_joints)
     jx, jy = kin[1], kin[2]
     px, py = geo[0], geo[1]
-    lo_all, hi_all = geo[4], -1
+    lo_all, hi_all = lo0, hi0
     status = 0
     near = np.inf
     hx, hy = sc[7], sc[8]
     ha, hb = sc[18], sc[19]
+    last = n_joints - 1
+    n_sel = 0
     # the capsules: their geometry, far bounds and the visit order (insertion sort)
     for s in range(n_pieces):
         m = link[s]
+        if (part == ARM and m == last) or (part == LAST and m != last):
+            continue
         ax, ay, ra, bx, by, rb = piece_capsule(s, h, bounded, arm, kin, sc)
         if bounded:
             for j in range(n_joints):
@@ -225,12 +296,13 @@ def _cell_requirements(c, h, bounded, arm, geo, ub, uc, scratch, enough, want_ne
         d[14], d[15], d[16] = far, da + ra, db + rb
         q = pint[s]
         q[0], q[1], q[2], q[3], q[4], q[5], q[6] = tang, inside, caps_ok, ci0, ci1, ia, ib
-        k = s
+        k = n_sel
         while k > 0 and pdat[order[k - 1], 14] < far:
             order[k] = order[k - 1]
             k -= 1
         order[k] = s
-    for o in range(n_pieces):
+        n_sel += 1
+    for o in range(n_sel):
         s = order[o]
         d = pdat[s]
         ax, ay, ra, bx, by, rb = d[0], d[1], d[2], d[3], d[4], d[5]
@@ -347,11 +419,12 @@ def _exact_pass(centres, group, n_groups, arm, geo, ub, uc, n_chunks):
     order = _dealt(n, n_chunks)
     for t in nb.prange(n_chunks):
         scratch = _scratch(n_beams, arm[0].shape[0], n_joints)
+        memo = _memo(n_beams, n_joints)
         buf = scratch[0]
         for q in range(t * n // n_chunks, (t + 1) * n // n_chunks):
             k = order[q]
-            lo, hi, st, nr = _cell_requirements(
-                centres[k], zero, False, arm, geo, ub, uc, scratch, never, True
+            lo, hi, st, nr = _requirements(
+                centres[k], zero, False, arm, geo, ub, uc, scratch, never, True, memo, 0
             )
             status[k] = st
             near[k] = nr
@@ -381,11 +454,12 @@ def _exact_cells(centres, arm, geo, ub, uc, n_chunks):
     order = _dealt(n, n_chunks)
     for t in nb.prange(n_chunks):
         scratch = _scratch(n_beams, arm[0].shape[0], n_joints)
+        memo = _memo(n_beams, n_joints)
         buf = scratch[0]
         for q in range(t * n // n_chunks, (t + 1) * n // n_chunks):
             k = order[q]
-            lo, hi, st, _ = _cell_requirements(
-                centres[k], zero, False, arm, geo, ub, uc, scratch, never, False
+            lo, hi, st, _ = _requirements(
+                centres[k], zero, False, arm, geo, ub, uc, scratch, never, False, memo, 0
             )
             status[k] = st
             for i in range(lo, hi + 1):
@@ -410,13 +484,14 @@ def _exact_mm(centres, arm, geo, ub, uc, col_of, error_m, limit, out, n_chunks):
     order = _dealt(n, n_chunks)
     for t in nb.prange(n_chunks):
         scratch = _scratch(n_beams, arm[0].shape[0], n_joints)
+        memo = _memo(n_beams, n_joints)
         buf = scratch[0]
         for q in range(t * n // n_chunks, (t + 1) * n // n_chunks):
             k = order[q]
             row = out[k]
             row[:] = 0
-            lo, hi, st, _ = _cell_requirements(
-                centres[k], zero, False, arm, geo, ub, uc, scratch, never, False
+            lo, hi, st, _ = _requirements(
+                centres[k], zero, False, arm, geo, ub, uc, scratch, never, False, memo, 0
             )
             status[t] |= st
             for i in range(lo, hi + 1):
@@ -457,14 +532,15 @@ def _bounded_pass(centres, halves, group, n_groups, lower, tol, accept_all, arm,
     order = _dealt(n, n_chunks)
     for t in nb.prange(n_chunks):
         scratch = _scratch(n_beams, n_pieces, n_joints)
+        memo = _memo(n_beams, n_joints)
         buf, who, work = scratch[0], scratch[1], scratch[2]
         moves = np.empty(n_pieces)
         for q in range(t * n // n_chunks, (t + 1) * n // n_chunks):
             k = order[q]
-            lo, hi, st, _ = _cell_requirements(centres[k], halves[k], True, arm, geo, ub, uc,
-                                               scratch, enough[group[k]], False)  # fmt: skip
-            status[k] = st
             g = group[k]
+            lo, hi, st, _ = _requirements(centres[k], halves[k], True, arm, geo, ub, uc,
+                                          scratch, enough[g], False, memo, g)  # fmt: skip
+            status[k] = st
             for s in range(n_pieces):
                 moves[s] = work[s].sum()
             worst = -1
