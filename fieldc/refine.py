@@ -91,14 +91,21 @@ def refine(
         # the corners of a rejected cell are poses of its group too: where a beam is
         # reached only at the edge of the box (a joint limit), no centre ever sees it
         corners = _corners(c[idx], h[idx])
+        corner_groups = np.repeat(g[idx], len(corners) // len(idx))
         c, h, g = _split(c[idx], h[idx], g[idx], split[idx])
+        # the children in runs that share their group and every joint but the last (the
+        # kernel's memo; the order changes no result)
+        run = in_runs(g, c[:, :-1], h[:, :-1])
+        c, h, g = c[run], h[run], g[run]
         for poses, groups, shared in (
-            (corners, np.repeat(g[: len(idx)], len(corners) // len(idx)), True),
+            (corners, corner_groups, True),
             (c, g, False),
         ):
             # neighbouring cells share corners: each (pose, group) once, the same maxima
             # (children's centres are all distinct)
             once = distinct_rows(poses, groups) if shared else np.arange(len(poses))
+            if shared:
+                once = once[in_runs(groups[once], poses[once, :-1])]
             part_low, st, _, _ = kernel.exact(poses[once], groups[once], n_groups)
             if (st & FOV_OUT).any():
                 # the message names the poses as the whole array has them
@@ -114,29 +121,49 @@ def distinct_rows(poses: np.ndarray, groups: np.ndarray) -> np.ndarray:
     """Indices (ascending) of the first of every distinct (pose, group) row: poses (n,
     n_joints) float64, groups (n,) int64. Rows are equal when their bits are: the kept
     rows' per-group maxima are exactly those of all rows."""
-    n = len(poses)
-    if n < 2:
-        return np.arange(n)
-    bits = np.ascontiguousarray(poses, dtype=np.float64).view(np.uint64)
-    g = np.ascontiguousarray(groups, dtype=np.int64).view(np.uint64)
-    return np.flatnonzero(_first_seen(bits, g))
+    if len(poses) < 2:
+        return np.arange(len(poses))
+    return _key_ids(*_key_bits(poses, groups), poses.shape[1])[1]
+
+
+def in_runs(groups: np.ndarray, *columns: np.ndarray) -> np.ndarray:
+    """An order of the rows (a permutation of range(n)) in which the rows whose group and
+    columns ((n, k) float64 each) agree bit for bit come one after another: the keys in
+    the order they first appear, the rows of a key in their own order. The kernel's
+    passes take the pieces of every link but the last from the row before when the
+    joints before the last agree (fieldc.envelope._requirements), and every pass's
+    result is the same in any order."""
+    if len(groups) < 2:
+        return np.arange(len(groups))
+    key = np.hstack([np.ascontiguousarray(c, dtype=np.float64) for c in columns])
+    ids, first = _key_ids(*_key_bits(key, groups), key.shape[1])
+    return _by_id(ids, len(first))
+
+
+def _key_bits(rows: np.ndarray, groups: np.ndarray):
+    bits = np.ascontiguousarray(rows, dtype=np.float64).view(np.uint64)
+    return bits, np.ascontiguousarray(groups, dtype=np.int64).view(np.uint64)
 
 
 @nb.njit(cache=True)
-def _first_seen(bits, g):
-    """keep (n,) bool: row r's bits and group differ from every row before it. One pass
-    through an open-addressing table of row indices (a hash only picks the slot; rows are
-    compared bit by bit, so a collision costs a probe and never merges two rows)."""
+def _key_ids(bits, g, width):
+    """The key of every row (its group and its first `width` columns' bits), numbered in
+    the order the keys first appear: ids (n,) int64, and the row where each key first
+    appears (n_keys,) int64, ascending. One pass through an open-addressing table of row
+    indices (a hash only picks the slot; rows are compared bit by bit, so a collision
+    costs a probe and never merges two keys)."""
     n = bits.shape[0]
     size = 1
     while size < 2 * n:
         size *= 2
     mask = np.uint64(size - 1)
     table = np.full(size, -1, dtype=np.int64)
-    keep = np.zeros(n, dtype=np.bool_)
+    ids = np.empty(n, dtype=np.int64)
+    first = np.empty(n, dtype=np.int64)
+    n_keys = 0
     for r in range(n):
         h = np.uint64(0x9E3779B97F4A7C15) ^ g[r]
-        for j in range(bits.shape[1]):
+        for j in range(width):
             h ^= bits[r, j]
             h *= np.uint64(0xBF58476D1CE4E5B9)
             h ^= h >> np.uint64(31)
@@ -145,18 +172,36 @@ def _first_seen(bits, g):
             q = table[slot]
             if q < 0:
                 table[slot] = r
-                keep[r] = True
+                ids[r] = n_keys
+                first[n_keys] = r
+                n_keys += 1
                 break
             same = g[q] == g[r]
             if same:
-                for j in range(bits.shape[1]):
+                for j in range(width):
                     if bits[q, j] != bits[r, j]:
                         same = False
                         break
             if same:
+                ids[r] = ids[q]
                 break
             slot = (slot + np.uint64(1)) & mask
-    return keep
+    return ids, first[:n_keys].copy()
+
+
+@nb.njit(cache=True)
+def _by_id(ids, n_ids):
+    """The rows ordered by id, each id's rows in their order (a counting sort)."""
+    start = np.zeros(n_ids + 1, dtype=np.int64)
+    for r in range(ids.shape[0]):
+        start[ids[r] + 1] += 1
+    for i in range(n_ids):
+        start[i + 1] += start[i]
+    order = np.empty(ids.shape[0], dtype=np.int64)
+    for r in range(ids.shape[0]):
+        order[start[ids[r]]] = r
+        start[ids[r]] += 1
+    return order
 
 
 def _corners(c: np.ndarray, h: np.ndarray) -> np.ndarray:

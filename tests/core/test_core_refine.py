@@ -1,11 +1,12 @@
 """Refinement's corner poses: each distinct (pose, group) is evaluated once, and the
-maxima are those of every row (neighbouring cells share their corners)."""
+maxima are those of every row (neighbouring cells share their corners); rows handed to
+the kernel in runs of equal keys (its memo)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from fieldc.refine import _corners, distinct_rows
+from fieldc.refine import _corners, distinct_rows, in_runs
 
 
 def test_distinct_rows_keeps_the_first_of_every_distinct_row():
@@ -37,3 +38,19 @@ def test_shared_corners_of_neighbouring_cells_are_evaluated_once():
 def test_distinct_rows_of_few_rows():
     assert distinct_rows(np.zeros((0, 2)), np.zeros(0, np.int64)).tolist() == []
     assert distinct_rows(np.zeros((1, 2)), np.zeros(1, np.int64)).tolist() == [0]
+
+
+def test_in_runs_puts_equal_keys_together_in_first_seen_order():
+    rng = np.random.default_rng(9)
+    a = rng.integers(0, 4, size=(2000, 2)).astype(np.float64)
+    b = rng.integers(0, 2, size=(2000, 1)) * 0.25
+    groups = rng.integers(0, 3, size=2000)
+    a[11, 0] = -0.0  # -0.0 and 0.0 differ in bits: two keys, as the kernel's memo sees them
+    order = in_runs(groups, a, b)
+    assert np.array_equal(np.sort(order), np.arange(2000))
+    # brute force: keys in the order they first appear, rows of a key in their order
+    keys: dict = {}
+    for r in range(2000):
+        keys.setdefault((groups[r], *a[r].tobytes(), *b[r].tobytes()), []).append(r)
+    assert order.tolist() == [r for rows in keys.values() for r in rows]
+    assert len(keys) > 50 and in_runs(groups[:1], a[:1], b[:1]).tolist() == [0]
