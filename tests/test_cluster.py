@@ -147,7 +147,8 @@ def test_local_search_is_the_same_with_or_without_value_counts(inst, window):
 @given(st.integers(0, 2**32 - 1), st.sampled_from([129, 131, 160, 512]))
 def test_a_recount_from_value_counts_is_a_recount_from_the_members(seed, window):
     # random moves, counted as the search counts them; whenever an item that held a
-    # group's maximum alone leaves, _recount must give what _rescan gives
+    # group's maximum alone leaves, _recount (from the counts or the members, one beam or
+    # several at once) must give the members' maximum, its multiplicity and the next value
     search = cluster.search
     rng = np.random.default_rng(seed)
     n, beams, k = int(rng.integers(5, 60)), int(rng.integers(1, 6)), int(rng.integers(2, 5))
@@ -174,9 +175,19 @@ def test_a_recount_from_value_counts_is_a_recount_from_the_members(seed, window)
         for i in held:
             got = [x.copy() for x in (m1, n1, m2)]
             search._recount(prof, g, a, i, np.int64(prof[c, i]), *got, tally, base, valid)
-            want = [x.copy() for x in (m1, n1, m2)]
-            search._rescan(prof, g, a, i, *want)
-            assert [x[a, i] for x in got] == [x[a, i] for x in want]
+            v = np.sort(prof[g == a, i].astype(np.int64))[::-1]
+            top = int(v[0]) if len(v) else 0
+            below = v[v < top]
+            want = [top, int((v == top).sum()) if len(v) else 0, int(below[0]) if len(below) else 0]
+            assert [int(x[a, i]) for x in got] == want
+        if held:  # every held beam from the members in one pass: the same
+            got = [x.copy() for x in (m1, n1, m2)]
+            olds = prof[c, held].astype(np.int64)
+            counts = [x.copy() for x in (tally, base, valid)]
+            search._rescan_beams(prof, g, a, np.array(held), olds, len(held), *got, *counts)
+            search._stats(prof, g, k, m1, n1, m2, 1)
+            for x, y in zip(got, (m1, n1, m2), strict=True):
+                assert np.array_equal(x[a, held], y[a, held])
 
 
 @settings(max_examples=40, deadline=None)

@@ -18,7 +18,6 @@ SHAVE_STOP_GAIN = 5e-4  # shaving ends when a round gains less than this fractio
 COUNT_WINDOW = 512  # mm of values counted per group and beam once it was recounted (_recount)
 COUNT_HEADROOM = 128  # mm of that window above the maximum then
 COUNT_BUDGET_BYTES = 64 << 20  # the counts' memory at most (a narrower window beyond)
-NO_COUNTS = np.zeros(0, dtype=np.int32)  # _rescan without counting
 
 
 def objective(profiles_mm: np.ndarray, weights: np.ndarray, group: np.ndarray, k: int) -> float:
@@ -174,25 +173,6 @@ def _insert_row(p, lo, hi, r1, rn, r2):
             r2[i] = v
 
 
-@nb.njit(cache=True)
-def _rescan(prof, g, a, i, m1, n1, m2, h=NO_COUNTS, lo=0):
-    """Exact m1, n1, m2 of group a on beam i, from its members; with h (window,) the
-    members' values from lo on are counted into it on the way (h[v - lo] += 1; every
-    value must lie below lo + window)."""
-    m1[a, i] = 0
-    n1[a, i] = 0
-    m2[a, i] = 0
-    r1, rn, r2 = m1[a], n1[a], m2[a]
-    counted = h.shape[0] > 0
-    for c in range(prof.shape[0]):
-        if g[c] == a:
-            _insert_row(prof[c], i, i + 1, r1, rn, r2)
-            if counted:
-                d = np.int64(prof[c, i]) - lo
-                if d >= 0:
-                    h[d] += 1
-
-
 # ---- value counts: a recount of a group's beam from a histogram near its maximum ----
 # When group a's beam i is recounted from its members, the members' values in a window
 # [base, base + COUNT_WINDOW) around the old maximum are counted too (tally[a, i]); every
@@ -203,35 +183,72 @@ def _rescan(prof, g, a, i, m1, n1, m2, h=NO_COUNTS, lo=0):
 
 @nb.njit(cache=True)
 def _recount(prof, g, a, i, old, m1, n1, m2, tally, base, valid):
-    """m1, n1, m2 of group a on beam i (as _rescan gives them) after its only item of value
+    """m1, n1, m2 of group a on beam i (the exact maximum of its members, its
+    multiplicity and the largest value below it, 0 if none) after its only item of value
     old left: from the counts when they decide them, else from the members."""
+    if not _from_counts(a, i, old, m1, n1, m2, tally, base, valid):
+        beams = np.full(1, i, dtype=np.int64)
+        olds = np.full(1, old, dtype=np.int64)
+        _rescan_beams(prof, g, a, beams, olds, 1, m1, n1, m2, tally, base, valid)
+
+
+@nb.njit(cache=True)
+def _from_counts(a, i, old, m1, n1, m2, tally, base, valid) -> bool:
+    """_recount from the value counts alone: whether they decided m1, n1, m2 of group a
+    on beam i (set then), else nothing is changed."""
+    if tally.shape[0] == 0 or not valid[a, i]:
+        return False
     h = tally[a, i]
-    if valid[a, i]:
-        lo = base[a, i]
-        x1 = np.int64(-1)
-        xn = np.int64(0)
-        x2 = np.int64(-1)
-        for d in range(min(old - lo, h.shape[0] - 1), -1, -1):
-            if h[d] <= 0:
-                continue
-            if x1 < 0:
-                x1 = lo + d
-                xn = h[d]
-            else:
-                x2 = lo + d
-                break
-        if x1 >= 0 and (x2 >= 0 or lo == 0):
-            m1[a, i] = x1
-            n1[a, i] = xn
-            m2[a, i] = max(x2, np.int64(0))
-            return
-    # from the members, counting their values in a new window on the way (every member
-    # is at most old < lo + window)
-    lo = max(np.int64(0), old - (h.shape[0] - COUNT_HEADROOM))
-    h[:] = 0
-    _rescan(prof, g, a, i, m1, n1, m2, h, lo)
-    base[a, i] = lo
-    valid[a, i] = True
+    lo = base[a, i]
+    x1 = np.int64(-1)
+    xn = np.int64(0)
+    x2 = np.int64(-1)
+    for d in range(min(old - lo, h.shape[0] - 1), -1, -1):
+        if h[d] <= 0:
+            continue
+        if x1 < 0:
+            x1 = lo + d
+            xn = h[d]
+        else:
+            x2 = lo + d
+            break
+    if x1 >= 0 and (x2 >= 0 or lo == 0):
+        m1[a, i] = x1
+        n1[a, i] = xn
+        m2[a, i] = max(x2, np.int64(0))
+        return True
+    return False
+
+
+@nb.njit(cache=True)
+def _rescan_beams(prof, g, a, beams, olds, n_pending, m1, n1, m2, tally, base, valid):
+    """_recount from the members for the beams beams[:n_pending] of group a at once (the
+    only item of value olds[r] on beam beams[r] left): one pass over the items instead of
+    one per beam, the same results (each beam's values come in item order either way).
+    With value counts (tally not empty) each beam's members are counted in a new window
+    on the way (every member is at most old < lo + window)."""
+    counted = tally.shape[0] > 0
+    for r in range(n_pending):
+        i = beams[r]
+        m1[a, i] = 0
+        n1[a, i] = 0
+        m2[a, i] = 0
+        if counted:
+            base[a, i] = max(np.int64(0), olds[r] - (tally.shape[2] - COUNT_HEADROOM))
+            valid[a, i] = True
+            tally[a, i, :] = 0
+    r1, rn, r2 = m1[a], n1[a], m2[a]
+    for c in range(prof.shape[0]):
+        if g[c] != a:
+            continue
+        p = prof[c]
+        for r in range(n_pending):
+            i = beams[r]
+            _insert_row(p, i, i + 1, r1, rn, r2)
+            if counted:
+                d = np.int64(p[i]) - base[a, i]
+                if d >= 0:
+                    tally[a, i, d] += 1
 
 
 @nb.njit(cache=True, inline="always")
@@ -384,6 +401,8 @@ def _search(prof, span, w, g, k, max_sweeps, stop_gain, chunks, tally, base, val
     total = _areas(m1, wsum, area)
     hist = [total]
     target = np.empty(n, dtype=np.int64)
+    pending = np.empty(nb_, dtype=np.int64)
+    olds = np.empty(nb_, dtype=np.int64)
     for _ in range(max_sweeps):
         bar = 1e-12 * total
         _propose(prof, span, w, g, k, m1, n1, m2, area, wsum, count, bar, target)
@@ -402,6 +421,7 @@ def _search(prof, span, w, g, k, max_sweeps, stop_gain, chunks, tally, base, val
             ra1, ran = m1[a], n1[a]
             if counted:
                 _count(p, a, -1, tally, base, valid)
+            n_pending = 0
             for i in range(nb_):
                 # out of a: the maximum is exact (recounted when c held it alone); the
                 # second maximum may stay too high until the next sweep's recount
@@ -409,10 +429,13 @@ def _search(prof, span, w, g, k, max_sweeps, stop_gain, chunks, tally, base, val
                 if v == ra1[i]:
                     if ran[i] > 1:
                         ran[i] -= 1
-                    elif counted:
-                        _recount(prof, g, a, i, v, m1, n1, m2, tally, base, valid)
-                    else:
-                        _rescan(prof, g, a, i, m1, n1, m2)
+                    elif not _from_counts(a, i, v, m1, n1, m2, tally, base, valid):
+                        pending[n_pending] = i
+                        olds[n_pending] = v
+                        n_pending += 1
+            if n_pending:  # the beams the counts did not decide, from the members at once
+                _rescan_beams(prof, g, a, pending, olds, n_pending, m1, n1, m2, tally, base,
+                              valid)  # fmt: skip
             _insert_row(p, 0, nb_, m1[b], n1[b], m2[b])
             if counted:
                 _count(p, b, 1, tally, base, valid)
