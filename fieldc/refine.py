@@ -123,7 +123,8 @@ def distinct_rows(poses: np.ndarray, groups: np.ndarray) -> np.ndarray:
     rows' per-group maxima are exactly those of all rows."""
     if len(poses) < 2:
         return np.arange(len(poses))
-    return _key_ids(*_key_bits(poses, groups), poses.shape[1])[1]
+    bits, g = _key_bits(poses, groups)
+    return _key_ids(bits, g, poses.shape[1])[1]
 
 
 def in_runs(groups: np.ndarray, *columns: np.ndarray) -> np.ndarray:
@@ -136,7 +137,8 @@ def in_runs(groups: np.ndarray, *columns: np.ndarray) -> np.ndarray:
     if len(groups) < 2:
         return np.arange(len(groups))
     key = np.hstack([np.ascontiguousarray(c, dtype=np.float64) for c in columns])
-    ids, first = _key_ids(*_key_bits(key, groups), key.shape[1])
+    bits, g = _key_bits(key, groups)
+    ids, first = _key_ids(bits, g, key.shape[1])
     return _by_id(ids, len(first))
 
 
