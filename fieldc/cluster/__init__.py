@@ -39,6 +39,8 @@ moves and shaves).
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
 
 from fieldc.cluster.blocks import (
@@ -154,12 +156,17 @@ def refine_groups(
         corners = profiles(exact=False, scale=1.0)
     except ColumnsMissed:  # the sampled columns missed a beam: all vertices, again, in
         corners = profiles(exact=True, scale=1.0 - reported[0])  # what progress is left
-    profiles_mm = _beams_in_use(corners.mm)
-    del corners  # profiles_mm is its array, compacted: no other reference may remain
-    # after the profiles: the background imports (fieldc.preload) are mostly done by then
-    # and no longer contend for the interpreter lock with its numpy steps (chunked, so its
-    # temporaries stay small)
-    com = centre_of_mass_m(machine.arm, centres_deg)
+    mm = corners.mm
+    del corners  # _beams_in_use compacts mm in place: no other reference may remain
+    # the compaction (compiled, without the interpreter lock) in a thread beside the
+    # centres of mass (numpy), both single-threaded; after the profiles, when the
+    # background imports (fieldc.preload) are mostly done and no longer contend for the
+    # lock with the numpy steps (chunked, so their temporaries stay small)
+    with ThreadPoolExecutor(1, thread_name_prefix="fieldc-compact") as pool:
+        compacted = pool.submit(_beams_in_use, mm)
+        del mm
+        com = centre_of_mass_m(machine.arm, centres_deg)
+        profiles_mm = compacted.result()
     k = max(1, min(count, n))
     group = None
     for depth, block in enumerate(levels):

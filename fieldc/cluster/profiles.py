@@ -208,7 +208,7 @@ def _beams_in_use(profiles: np.ndarray) -> np.ndarray:
     return profiles.reshape(n, k)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _any_column(profiles):
     out = np.zeros(profiles.shape[1], dtype=np.bool_)
     for c in range(profiles.shape[0]):
@@ -219,7 +219,7 @@ def _any_column(profiles):
     return out
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _compact_columns(flat, width, used):
     """Row c's used columns to flat[c * len(used):]: every write lands at or before what
     is still to be read (rows in order, columns ascending), so in place is safe."""
