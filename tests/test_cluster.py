@@ -689,3 +689,15 @@ def test_renumber_is_numpys_order():
     tl = np.array([0, 0, 1, 1, 2])
     np.testing.assert_array_equal(km.renumber(tl, tie), [2, 2, 1, 1, 0])
     np.testing.assert_array_equal(km.renumber(tl, tie), reference(tl, tie))
+
+
+def test_members_max_is_the_groups_maximum_on_each_beam():
+    rng = np.random.default_rng(3)
+    prof = rng.integers(0, 900, (1001, 9)).astype(np.uint16)
+    g = rng.integers(0, 4, 1001).astype(np.int64)
+    beams = np.array([0, 3, 4, 8])
+    for chunks in (1, 2, 7):
+        for a in range(5):  # group 4 has no members: 0
+            want = prof[g == a][:, beams].max(axis=0) if (g == a).any() else np.zeros(4)
+            got = cluster.search._members_max(prof, g, a, beams, chunks)
+            assert got.tolist() == np.asarray(want, dtype=np.int64).tolist()

@@ -94,13 +94,15 @@ def _shave_round(prof, span, w, g, k, threads, total: float, tallies) -> float:
     count = np.bincount(g, minlength=k).astype(np.int64)
     gain, size = _shave_candidates(prof, span, w, k, count, vals, items, lens, m1, area, wsum)
     bar = 1e-12 * total
+    tally, base, valid = tallies
     for a in np.argsort(gain.min(axis=1), kind="stable"):
         i = int(np.argmin(gain[a]))
         if gain[a, i] >= -bar:
             break
         movers = np.ascontiguousarray(items[a, i, : size[a, i]])
         backup = g[movers].copy(), m1.copy(), wsum.copy()
-        new_total = _force_moves(prof, span, w, g, k, movers, m1, wsum, *tallies)
+        new_total = _force_moves(prof, span, w, g, k, movers, m1, wsum, tally, base, valid,
+                                 threads)  # fmt: skip
         if new_total < total - bar:
             total = new_total
         else:
@@ -661,13 +663,13 @@ def _contains(arr, n, x):
 
 
 @nb.njit(cache=True, nogil=True)
-def _force_moves(prof, span, w, g, k, movers, m1, wsum, tally, base, valid):
+def _force_moves(prof, span, w, g, k, movers, m1, wsum, tally, base, valid, chunks):
     """Move the listed items (all of one group a) each to the other group where it costs
     least, fields growing as they arrive. m1 (k, n_beams): the exact fields, wsum (k,):
     group weights, both updated (a's field recounted where a mover held its maximum,
-    from the value counts where they show it); the moves are counted. Returns the exact
-    J afterwards."""
-    n, nb_ = prof.shape
+    from the value counts where they show it, else from the members in `chunks` parallel
+    chunks); the moves are counted. Returns the exact J afterwards."""
+    nb_ = prof.shape[1]
     area = np.zeros(k)
     _areas(m1, wsum, area)
     a = g[movers[0]]
@@ -702,14 +704,30 @@ def _force_moves(prof, span, w, g, k, movers, m1, wsum, tally, base, valid):
                 ra[j] = top
                 held[j] = False
     beams = np.flatnonzero(held)
-    for j in beams:
-        ra[j] = 0
     if len(beams) == 0:
         return _areas(m1, wsum, area)
-    for c in range(n):
-        if g[c] == a:
-            p = prof[c]
-            for j in beams:
-                if np.int64(p[j]) > ra[j]:
-                    ra[j] = np.int64(p[j])
+    top = _members_max(prof, g, a, beams, chunks)
+    for r in range(len(beams)):
+        ra[beams[r]] = top[r]
     return _areas(m1, wsum, area)
+
+
+@nb.njit(cache=True, parallel=True, nogil=True)
+def _members_max(prof, g, a, beams, chunks):
+    """The maximum of group a's members on each of the beams (0 if none): (len(beams),)
+    int64; items in parallel chunks (a maximum is the same in any order)."""
+    n = prof.shape[0]
+    chunks = max(1, min(n, chunks))
+    part = np.zeros((chunks, len(beams)), dtype=np.int64)
+    for t in nb.prange(chunks):
+        top = part[t]
+        for c in range(t * n // chunks, (t + 1) * n // chunks):
+            if g[c] == a:
+                p = prof[c]
+                for r in range(len(beams)):
+                    top[r] = max(top[r], np.int64(p[beams[r]]))
+    out = np.zeros(len(beams), dtype=np.int64)
+    for t in range(chunks):
+        for r in range(len(beams)):
+            out[r] = max(out[r], part[t, r])
+    return out
