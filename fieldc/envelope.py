@@ -566,20 +566,30 @@ def _bounded_pass(centres, halves, group, n_groups, lower, tol, accept_all, arm,
 def _reached(centres, arm, geo, n_chunks):
     """Beams on which the exact pass could write a requirement for some pose: (n_beams,)
     bool, the union over poses and in-view pieces of the beam ranges _cell_requirements
-    writes (no per-beam distances: a small share of an exact pass)."""
+    writes (no per-beam distances: a small share of an exact pass). The pieces of every
+    link but the last are taken once per run of poses with the same joints before the
+    last (as in _requirements: the union is the same)."""
     n, n_joints = centres.shape
     n_beams = geo[4]
     n_pieces = arm[0].shape[0]
+    last = n_joints - 1
     marks = np.zeros((n_chunks, n_beams), dtype=np.bool_)
     zero = np.zeros(n_joints)
     order = _dealt(n, n_chunks)
     for t in nb.prange(n_chunks):
         sc = _sc(n_joints)
         tx = sc[9, :8]
+        prev = -1
         for q in range(t * n // n_chunks, (t + 1) * n // n_chunks):
             k = order[q]
+            same = prev >= 0
+            for j in range(last):
+                same = same and centres[k, j] == centres[prev, j]
+            prev = k
             kin = _kinematics(centres[k], zero, False, arm[4], arm[5], sc, n_joints)
             for s in range(n_pieces):
+                if same and arm[0][s] != last:
+                    continue  # marked for the pose before
                 ax, ay, ra, bx, by, rb = piece_capsule(s, zero, False, arm, kin, sc)
                 _, inside, _ = capsule.setup(ax, ay, ra, bx, by, rb, geo[0], geo[1], tx)
                 if inside:

@@ -1,4 +1,5 @@
-"""The passes' memo of the arm's first links (envelope._requirements) changes no bit.
+"""The passes' memo of the arm's first links (envelope._requirements; _reached likewise)
+changes no bit.
 
 A pass takes the pieces of every link but the last from the cell before when the joints
 before the last are the same (and, bounded, the half-widths and the group): in a grid in
@@ -17,27 +18,28 @@ from test_kernel_recorded import setups
 
 from fieldc import envelope
 
-RUNS = 40
+RUNS = 40  # runs compared cell by cell
+PASS_RUNS = 800  # runs compared pass by pass: enough that a pass's blocks hold whole runs
 RUN = 6  # cells per run: the last joint's values
 
 
-def runs_of_cells(ranges: np.ndarray, seed: int):
-    """Centres, halves (RUNS * RUN, n_joints) in radians and groups (n,): each run one
+def runs_of_cells(ranges: np.ndarray, seed: int, runs: int = RUNS):
+    """Centres, halves (runs * RUN, n_joints) in radians and groups (n,): each run one
     draw of the joints before the last and of their half-widths, the last joint's centre
     and half-width drawn per cell; the group changes inside a few runs."""
     rng = np.random.default_rng(seed)
     lo, hi = np.radians(ranges[:, 0]), np.radians(ranges[:, 1])
     n_j = len(lo)
-    first = lo + rng.random((RUNS, n_j)) * (hi - lo)
-    half = np.radians(np.exp(rng.uniform(np.log(0.005), np.log(25.0), (RUNS, n_j))))
+    first = lo + rng.random((runs, n_j)) * (hi - lo)
+    half = np.radians(np.exp(rng.uniform(np.log(0.005), np.log(25.0), (runs, n_j))))
     first[1::4] = first[::4]  # the same centres as the run before, other half-widths
     c = np.repeat(first, RUN, axis=0)
     h = np.repeat(half, RUN, axis=0)
     c[:, -1] = lo[-1] + rng.random(len(c)) * (hi[-1] - lo[-1])
     h[:, -1] = np.radians(np.exp(rng.uniform(np.log(0.005), np.log(25.0), len(c))))
     h[: RUN * 4] *= 0.01  # a few runs of near poses: bounds close to exact
-    group = np.repeat(rng.integers(0, 3, RUNS), RUN)
-    for r in range(2, RUNS, 3):  # the group changes inside every third run
+    group = np.repeat(rng.integers(0, 3, runs), RUN)
+    for r in range(2, runs, 3):  # the group changes inside every third run
         group[r * RUN + RUN // 2 : (r + 1) * RUN] = (group[r * RUN] + 1) % 3
     return c, h, group.astype(np.int64)
 
@@ -102,6 +104,8 @@ def test_the_memo_changes_no_cell_and_no_pass(which):
         for a, b in zip(with_memo, without, strict=True):
             np.testing.assert_array_equal(a, b, err_msg=name)
     # the passes: in runs (the memo taken) and shuffled (no two neighbours alike)
+    c, h, group = runs_of_cells(ranges, 200 + which, PASS_RUNS)
+    lower, _, _, _ = kernel.exact(np.degrees(c), group, 3)
     perm = np.random.default_rng(which).permutation(len(c))
     cd, hd = np.degrees(c), np.degrees(h)
     first = kernel.exact(cd, group, 3)
@@ -109,6 +113,13 @@ def test_the_memo_changes_no_cell_and_no_pass(which):
     np.testing.assert_array_equal(first[0], again[0])
     for a, b in zip(first[1:], again[1:], strict=True):
         np.testing.assert_array_equal(a[perm], b)
+    np.testing.assert_array_equal(kernel.reached_beams(cd), kernel.reached_beams(cd[perm]))
+    for r in range(0, PASS_RUNS, 97):  # a run in one chunk: the union of its poses' own
+        run = np.ascontiguousarray(c[r * RUN : (r + 1) * RUN])
+        alone = np.zeros(n_beams, dtype=bool)
+        for p in run:
+            alone |= envelope._reached(p[None], arm, geo, 1)
+        np.testing.assert_array_equal(envelope._reached(run, arm, geo, 1), alone)
     cells, st = kernel.exact_cells_status(cd)
     cells2, st2 = kernel.exact_cells_status(cd[perm])
     np.testing.assert_array_equal(cells[perm], cells2)
