@@ -631,8 +631,9 @@ def _shave_candidates(prof, span, w, k, count, vals, items, lens, m1, area, wsum
             _join(p, grow[bb, s0:s1], ab, bb)
             wb[bb] += w[c]
             inserted += cost_b
-            # a's field without the moved items, from its top lists
-            for j in range(nb_):
+            # a's field without the moved items, from its top lists; only on c's span:
+            # where c is 0 and heads a list, a's field there is 0 and stays 0
+            for j in range(s0, s1):
                 if head[j] != c:
                     continue  # the first item not moved before is still there
                 q = ptr[j] + 1
