@@ -297,10 +297,11 @@ def _increase(p, r) -> float:
 
 @nb.njit(cache=True, parallel=True, nogil=True)
 def _spans(prof):
-    """Each item's beams from its first to its last value above 0: (n, 2) int64 [start,
-    stop); an item of zeros gets an empty span. Outside it a value 0 changes no area."""
+    """Each item's beams from its first to its last value above 0 and the beam of its
+    largest value (the first of equal ones): (n, 3) int64 [start, stop, peak); an item
+    of zeros gets an empty span and peak -1. Outside the span a value 0 changes no area."""
     n, nb_ = prof.shape
-    span = np.zeros((n, 2), dtype=np.int64)
+    span = np.zeros((n, 3), dtype=np.int64)
     for c in nb.prange(n):
         p = prof[c]
         s0 = 0
@@ -309,8 +310,15 @@ def _spans(prof):
         s1 = nb_
         while s1 > s0 and p[s1 - 1] == 0:
             s1 -= 1
+        peak = -1
+        top = 0
+        for i in range(s0, s1):
+            if p[i] > top:
+                top = p[i]
+                peak = i
         span[c, 0] = s0
         span[c, 1] = s1
+        span[c, 2] = peak
     return span
 
 
@@ -335,12 +343,19 @@ def _best_target(prof, span, w, c, a, k, m1, n1, m2, area, wsum, bar):
     base = (wsum[a] - wc) * removed - wsum[a] * area[a]
     best = -bar
     best_b = -1
+    peak = span[c, 2]
+    top = np.int64(prof[c, peak]) if peak >= 0 else np.int64(0)
     for b in range(k):
         if b == a:
             continue
         # delta = base + wc * area[b] + (wsum[b] + wc) * inc; need delta < best
         limit = (best - base - wc * area[b]) / (wsum[b] + wc)
         if limit <= 0.0:
+            continue
+        # inc is at least its term on the item's peak beam: where that alone reaches the
+        # limit, the whole sum does too (every term is >= 0), and b cannot win
+        f = m1[b, peak] if peak >= 0 else np.int64(0)
+        if top > f and float(top * top - f * f) >= limit:
             continue
         inc = _increase(p, m1[b, s0:s1])
         if inc < limit:
