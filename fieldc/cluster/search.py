@@ -627,8 +627,9 @@ def _shave_candidates(prof, span, w, k, count, vals, items, lens, m1, area, wsum
             c = items[a, i, s - 1]
             moved[s - 1] = c
             w_out += w[c]
-            s0, s1 = span[c, 0], span[c, 1]
+            s0, s1, peak = span[c, 0], span[c, 1], span[c, 2]
             p = prof[c, s0:s1]
+            top = np.int64(prof[c, peak]) if peak >= 0 else np.int64(0)
             # the cheapest other group for c, as fields stand now
             bb = -1
             cost_b = np.inf
@@ -639,6 +640,9 @@ def _shave_candidates(prof, span, w, k, count, vals, items, lens, m1, area, wsum
                 limit = (cost_b - w[c] * ab[b]) / (wb[b] + w[c])
                 if limit <= 0.0:
                     continue
+                f = grow[b, peak] if peak >= 0 else np.int64(0)
+                if top > f and float(top * top - f * f) >= limit:
+                    continue  # the peak beam's term alone reaches it (as in _best_target)
                 inc = _increase(p, grow[b, s0:s1])
                 if inc < limit:
                     cost_b = w[c] * ab[b] + (wb[b] + w[c]) * inc
