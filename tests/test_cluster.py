@@ -701,3 +701,42 @@ def test_members_max_is_the_groups_maximum_on_each_beam():
             want = prof[g == a][:, beams].max(axis=0) if (g == a).any() else np.zeros(4)
             got = cluster.search._members_max(prof, g, a, beams, chunks)
             assert got.tolist() == np.asarray(want, dtype=np.int64).tolist()
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_best_target_is_the_move_that_lowers_j_most(seed):
+    # every item's proposed move against J recomputed for each group it could join (with
+    # the statistics fresh, the proposal's change of J is exact): the shortcuts that pass
+    # over a group (limit, the peak beam's term) must never pass over the best one
+    search = cluster.search
+    rng = np.random.default_rng(seed)
+    n, beams, k = int(rng.integers(6, 40)), int(rng.integers(1, 9)), int(rng.integers(2, 5))
+    prof = (rng.random((n, beams)) ** 3 * rng.integers(100, 6000)).astype(np.uint16)
+    prof[rng.random((n, beams)) < 0.3] = 0
+    w = rng.uniform(0.5, 2.0, n)
+    g = np.arange(n) % k
+    rng.shuffle(g)
+    m1, n1, m2 = (np.zeros((k, beams), dtype=np.int64) for _ in range(3))
+    search._stats(prof, g, k, m1, n1, m2, 1)
+    wsum = np.bincount(g, weights=w, minlength=k)
+    area = np.zeros(k)
+    total = search._areas(m1, wsum, area)
+    span = search._spans(prof)
+    bar = 1e-12 * total
+    for c in range(n):
+        a = int(g[c])
+        if (g == a).sum() < 2:
+            continue
+        b, _ = search._best_target(prof, span, w, c, a, k, m1, n1, m2, area, wsum, bar)
+        after = {}
+        for t in range(k):
+            if t != a:
+                moved = g.copy()
+                moved[c] = t
+                after[t] = brute_objective(prof, w, moved)
+        best = min(after, key=after.get)
+        if after[best] >= total - bar:
+            assert b == -1
+        elif all(abs(after[t] - after[best]) > 1e-9 * total for t in after if t != best):
+            assert b == best, (c, b, best)
