@@ -124,7 +124,7 @@ def distinct_rows(poses: np.ndarray, groups: np.ndarray) -> np.ndarray:
     if len(poses) < 2:
         return np.arange(len(poses))
     bits, g = _key_bits(poses, groups)
-    return _key_ids(bits, g, poses.shape[1])[1]
+    return _key_ids(bits, g)[1]
 
 
 def in_runs(groups: np.ndarray, *columns: np.ndarray) -> np.ndarray:
@@ -138,7 +138,7 @@ def in_runs(groups: np.ndarray, *columns: np.ndarray) -> np.ndarray:
         return np.arange(len(groups))
     key = np.hstack([np.ascontiguousarray(c, dtype=np.float64) for c in columns])
     bits, g = _key_bits(key, groups)
-    ids, first = _key_ids(bits, g, key.shape[1])
+    ids, first = _key_ids(bits, g)
     return _by_id(ids, len(first))
 
 
@@ -148,8 +148,8 @@ def _key_bits(rows: np.ndarray, groups: np.ndarray):
 
 
 @nb.njit(cache=True)
-def _key_ids(bits, g, width):
-    """The key of every row (its group and its first `width` columns' bits), numbered in
+def _key_ids(bits, g):
+    """The key of every row (its group and its columns' bits), numbered in
     the order the keys first appear: ids (n,) int64, and the row where each key first
     appears (n_keys,) int64, ascending. One pass through an open-addressing table of row
     indices (a hash only picks the slot; rows are compared bit by bit, so a collision
@@ -165,7 +165,7 @@ def _key_ids(bits, g, width):
     n_keys = 0
     for r in range(n):
         h = np.uint64(0x9E3779B97F4A7C15) ^ g[r]
-        for j in range(width):
+        for j in range(bits.shape[1]):
             h ^= bits[r, j]
             h *= np.uint64(0xBF58476D1CE4E5B9)
             h ^= h >> np.uint64(31)
@@ -180,7 +180,7 @@ def _key_ids(bits, g, width):
                 break
             same = g[q] == g[r]
             if same:
-                for j in range(width):
+                for j in range(bits.shape[1]):
                     if bits[q, j] != bits[r, j]:
                         same = False
                         break

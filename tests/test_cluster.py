@@ -147,7 +147,7 @@ def test_local_search_is_the_same_with_or_without_value_counts(inst, window):
 @given(st.integers(0, 2**32 - 1), st.sampled_from([129, 131, 160, 512]))
 def test_a_recount_from_value_counts_is_a_recount_from_the_members(seed, window):
     # random moves, counted as the search counts them; whenever an item that held a
-    # group's maximum alone leaves, _recount (from the counts or the members, one beam or
+    # group's maximum alone leaves, the recount (from the counts or the members, one beam or
     # several at once) must give the members' maximum, its multiplicity and the next value
     search = cluster.search
     rng = np.random.default_rng(seed)
@@ -174,7 +174,10 @@ def test_a_recount_from_value_counts_is_a_recount_from_the_members(seed, window)
         search._stats(prof, g, k, m1, n1, m2, 1)  # the reference, from scratch
         for i in held:
             got = [x.copy() for x in (m1, n1, m2)]
-            search._recount(prof, g, a, i, np.int64(prof[c, i]), *got, tally, base, valid)
+            old = np.int64(prof[c, i])  # as the search recounts: the counts, else the members
+            if not search._from_counts(a, i, old, *got, tally, base, valid):
+                search._rescan_beams(prof, g, a, np.array([i]), np.array([old]), 1, *got, tally,
+                                     base, valid)  # fmt: skip
             v = np.sort(prof[g == a, i].astype(np.int64))[::-1]
             top = int(v[0]) if len(v) else 0
             below = v[v < top]

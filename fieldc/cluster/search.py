@@ -15,7 +15,7 @@ SHAVE_MAX_ITEMS = 65536  # levels with more items get FINE_SWEEPS and FINE_SHAVE
 FINE_SHAVE_ROUNDS = 3
 FINE_SWEEPS = 2  # sweeps at most over levels with more items (each costs n * beams)
 SHAVE_STOP_GAIN = 5e-4  # shaving ends when a round gains less than this fraction of J
-COUNT_WINDOW = 512  # mm of values counted per group and beam once it was recounted (_recount)
+COUNT_WINDOW = 512  # mm of values counted per group and beam once it was recounted (_rescan_beams)
 COUNT_HEADROOM = 128  # mm of that window above the maximum then
 COUNT_BUDGET_BYTES = 64 << 20  # the counts' memory at most (a narrower window beyond)
 
@@ -72,7 +72,7 @@ def local_search(
 
 
 def _tallies(k: int, n_beams: int):
-    """The value counts of _recount (tally, base, valid), empty when COUNT_WINDOW is 0;
+    """The value counts of _from_counts (tally, base, valid), empty when COUNT_WINDOW is 0;
     the window shrinks to keep them within COUNT_BUDGET_BYTES."""
     window = min(COUNT_WINDOW, COUNT_BUDGET_BYTES // max(1, 4 * k * n_beams))
     rows = k if window > COUNT_HEADROOM else 0
@@ -184,20 +184,11 @@ def _insert_row(p, lo, hi, r1, rn, r2):
 
 
 @nb.njit(cache=True)
-def _recount(prof, g, a, i, old, m1, n1, m2, tally, base, valid):
-    """m1, n1, m2 of group a on beam i (the exact maximum of its members, its
-    multiplicity and the largest value below it, 0 if none) after its only item of value
-    old left: from the counts when they decide them, else from the members."""
-    if not _from_counts(a, i, old, m1, n1, m2, tally, base, valid):
-        beams = np.full(1, i, dtype=np.int64)
-        olds = np.full(1, old, dtype=np.int64)
-        _rescan_beams(prof, g, a, beams, olds, 1, m1, n1, m2, tally, base, valid)
-
-
-@nb.njit(cache=True)
 def _from_counts(a, i, old, m1, n1, m2, tally, base, valid) -> bool:
-    """_recount from the value counts alone: whether they decided m1, n1, m2 of group a
-    on beam i (set then), else nothing is changed."""
+    """A recount of group a on beam i after its only item of value old left (m1, n1, m2:
+    the exact maximum of its members, its multiplicity and the largest value below it, 0
+    if none) from the value counts alone: whether they decided it (set then), else
+    nothing is changed and _rescan_beams recounts from the members."""
     if tally.shape[0] == 0 or not valid[a, i]:
         return False
     h = tally[a, i]
@@ -224,7 +215,8 @@ def _from_counts(a, i, old, m1, n1, m2, tally, base, valid) -> bool:
 
 @nb.njit(cache=True)
 def _rescan_beams(prof, g, a, beams, olds, n_pending, m1, n1, m2, tally, base, valid):
-    """_recount from the members for the beams beams[:n_pending] of group a at once (the
+    """The recount of _from_counts from the members for the beams beams[:n_pending] of
+    group a at once (the
     only item of value olds[r] on beam beams[r] left): one pass over the items instead of
     one per beam, the same results (each beam's values come in item order either way).
     With value counts (tally not empty) each beam's members are counted in a new window
@@ -398,7 +390,7 @@ def _area_of(m1, a, area):
 @nb.njit(cache=True, nogil=True)
 def _search(prof, span, w, g, k, max_sweeps, stop_gain, chunks, tally, base, valid, fresh):
     """The local search (see local_search); g is updated in place. Returns J per sweep.
-    tally, base, valid: the value counts that spare most recounts (_recount), kept up to
+    tally, base, valid: the value counts that spare most recounts (_from_counts), kept up to
     date (empty: recount from the members every time, the same result, slower); fresh:
     count them anew first."""
     n, nb_ = prof.shape
