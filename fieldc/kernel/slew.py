@@ -37,9 +37,14 @@ the clamp bending f inside the x-range), the piece is taken by its rim instead: 
 of a polygon around its body (rim_edges), each bounded the same way with rz its own
 remainder only. An edge whose bound is still the box of its crossing points
 ([axis_x + f_lo(r_min), axis_x + f_hi(r_max)] x [y_min, y_max], sound for any monotone
-f) is halved until the box is at most THIN_M wide or high (a monotone curve between
-two opposite corners of a box passes within the box's smaller side of every point of it),
-or the part MIN_PART_M short. A field covers the
+f; the y-range only of the part beyond the link's blind radius, less rz, since a blind
+point crosses nowhere) is halved until the box is at most THIN_M wide or high (a
+monotone curve between two opposite corners of a box passes within the box's smaller
+side of every point of it), or the part MIN_PART_M short. In a cell an edge is cut
+where its box at the centre pose or its box over the cell is wide: a cut made only at
+the centre would leave one box over a long edge wherever the cell's reach bends f
+(or leaves the blind zone) and the centre's does not, a bound that stays far above
+the poses' as the cell shrinks, and refinement would never end there. A field covers the
 inside of what it covers (it starts at the scanner), so the rim suffices.
 
 At a pose (no cell) the hull is the piece itself, so the bound there is this model's
@@ -301,7 +306,23 @@ def crossing_hull(hx, hy, nh, rz, axis_x, e2, rmin2, u2lo, u2hi, px_, py_, ox, o
         g0, g1 = xlo - axis_x, xhi - axis_x
         radius = rz + max(_gap(g0, g1, u2lo, e2, rmin2), _gap(g0, g1, u2hi, e2, rmin2))
     else:
-        x0 = axis_x + _f(r0, u2lo, e2, rmin2)
+        # the box of the protected points' crossings: a protected point lies at r > rb
+        # (the far |u|'s blind radius), so its hull point at x > axis_x + rb - rz: the
+        # polygon clipped there holds every one (the blind part's y-range left out)
+        rb = math.sqrt(max(rmin2 - u2hi, 0.0))
+        xc = axis_x + rb - rz
+        cy0, cy1 = np.inf, -np.inf
+        for k in range(nh):
+            k1 = k + 1 if k + 1 < nh else 0
+            x_a, y_a, x_b, y_b = hx[k], hy[k], hx[k1], hy[k1]
+            if x_a >= xc:
+                cy0, cy1 = min(cy0, y_a), max(cy1, y_a)
+            if (x_a - xc) * (x_b - xc) < 0.0:
+                yy = y_a + (xc - x_a) / (x_b - x_a) * (y_b - y_a)
+                cy0, cy1 = min(cy0, yy), max(cy1, yy)
+        if cy0 <= cy1:
+            ylo, yhi = cy0, cy1
+        x0 = axis_x + _f(max(r0, rb), u2lo, e2, rmin2)
         x1 = axis_x + _f(r1, u2hi, e2, rmin2)
         px_[0], py_[0] = x0, ylo - rz
         px_[1], py_[1] = x1, ylo - rz
@@ -345,6 +366,15 @@ def _extent(ox, oy, n):
         x0, x1 = min(x0, ox[k]), max(x1, ox[k])
         y0, y1 = min(y0, oy[k]), max(y1, oy[k])
     return x1 - x0, y1 - y0
+
+
+@nb.njit(cache=True, inline="always")
+def _wide(box, ox, oy, n) -> bool:
+    """Is the crossing hull (ox, oy)[:n] the box bound, and neither thin nor empty?"""
+    if not box or n == 0:
+        return False
+    wx, wy = _extent(ox, oy, n)
+    return min(wx, wy) > THIN_M
 
 
 @nb.njit(cache=True)
@@ -449,9 +479,9 @@ def _cell(c, h, bounded, arm, rim, geo, ub, uc, sg, scratch, want_near, part=0):
                 hi_all = max(hi_all, i1)
             continue
         for k in range(start[s], start[s + 1]):
-            # the edge whole, else halved while its crossing points' box at the centre
-            # pose is neither thin nor short (the same cut for a cell as for its centre,
-            # so a cell's bound tends to its centre's as the cell shrinks)
+            # the edge whole, else halved while its crossing points' box, at the centre
+            # pose or over the cell, is neither thin nor short (a cell is cut at least
+            # as its centre is, so its bound tends to its centre's as the cell shrinks)
             ex, ey = eb[k, 0] - ea[k, 0], eb[k, 1] - ea[k, 1]
             length = math.hypot(ex, ey)
             stack[0, 0], stack[0, 1] = 0.0, 1.0
@@ -467,15 +497,25 @@ def _cell(c, h, bounded, arm, rim, geo, ub, uc, sg, scratch, want_near, part=0):
                 nh = 1 if cx0 == cx1 and cy0 == cy1 else 2
                 nc, rc, box = crossing_hull(hx, hy, nh, 0.0, axis_x, e2, rmin2, u2lo[m], u2hi[m],
                                             ptx, pty, ox, oy)  # fmt: skip
-                if box and nc > 0 and (f1 - f0) * length > MIN_PART_M and depth + 2 <= 64:
-                    wx, wy = _extent(ox, oy, nc)
-                    if min(wx, wy) > THIN_M:
-                        mid = 0.5 * (f0 + f1)
-                        stack[depth, 0], stack[depth, 1] = f0, mid
-                        stack[depth + 1, 0], stack[depth + 1, 1] = mid, f1
-                        depth += 2
-                        continue
-                if bounded:
+                cut = _wide(box, ox, oy, nc)
+                swept = not bounded  # (ox, oy)[:nc] holds what is folded
+                if bounded and not cut:
+                    # the cell's own hull: where it is the box bound (f bends within the
+                    # cell's reach, or the centre was blind) it is cut by that box too
+                    nh, rem = sweep.zonotope_hull(cx0, cy0, cx1, cy1, math.hypot(v0x, v0y),
+                                                  math.hypot(v1x, v1y), m, jx, jy, h, lengths,
+                                                  sc, hx, hy)  # fmt: skip
+                    nc, rc, box = crossing_hull(hx, hy, nh, rem, axis_x, e2, rmin2, u2lo[m],
+                                                u2hi[m], ptx, pty, ox, oy)  # fmt: skip
+                    cut = _wide(box, ox, oy, nc)
+                    swept = True
+                if cut and (f1 - f0) * length > MIN_PART_M and depth + 2 <= 64:
+                    mid = 0.5 * (f0 + f1)
+                    stack[depth, 0], stack[depth, 1] = f0, mid
+                    stack[depth + 1, 0], stack[depth + 1, 1] = mid, f1
+                    depth += 2
+                    continue
+                if not swept:
                     nh, rem = sweep.zonotope_hull(cx0, cy0, cx1, cy1, math.hypot(v0x, v0y),
                                                   math.hypot(v1x, v1y), m, jx, jy, h, lengths,
                                                   sc, hx, hy)  # fmt: skip
