@@ -34,23 +34,25 @@ rounded corners, whose exact per-beam maximum fieldc.kernel.sweep computes.
 
 Where that does not hold (f' unbounded, as at the protected radius when it equals e, or
 the clamp bending f inside the x-range), the piece is taken by its rim instead: the edges
-of a polygon around its body (rim_edges), each bounded the same way with rz its own
-remainder only. An edge whose bound is still the box of its crossing points
-([axis_x + f_lo(r_min), axis_x + f_hi(r_max)] x [y_min, y_max], sound for any monotone
-f; the y-range only of the part beyond the link's blind radius, less rz, since a blind
-point crosses nowhere) is halved until the box is at most THIN_M wide or high (a
-monotone curve between two opposite corners of a box passes within the box's smaller
-side of every point of it), or the part MIN_PART_M short. In a cell an edge is cut
-where its box at the centre pose or its box over the cell is wide: a cut made only at
-the centre would leave one box over a long edge wherever the cell's reach bends f
-(or leaves the blind zone) and the centre's does not, a bound that stays far above
-the poses' as the cell shrinks, and refinement would never end there. A field covers the
+of a polygon around its body (rim_edges), each bounded by crossing_arcs with rz its own
+remainder only. Along an edge, r and y are affine in the edge's parameter t; f is the
+clamp's constant and then concave (f'' = (u^2 - e^2) / (r^2 + u^2 - e^2)^1.5 < 0, the plane
+lying beyond every link), so each map's image of the edge is a vertical segment and a
+convex arc, held by the triangle of the arc's ends and its end tangents' meeting point
+(exact at the ends, and an infinite slope at the protected radius is a tangent along the
+edge's own height). Both maps' images of the edges, shifted by -rz for the near map and
++rz for the far one and clipped to the link's blind radius (a blind point crosses
+nowhere), hold the ends of every row of crossing points; their hull dilated by rz holds
+them all. An edge is halved while a triangle may stand more than THIN_M beyond its arc
+at the centre pose (the arc bends most near the protected radius), or until the part is
+MIN_PART_M short; a cell's edges are cut as its centre's, and the hull is continuous in
+the edge's swept polygon, so a cell's bound tends to its centre's. A field covers the
 inside of what it covers (it starts at the scanner), so the rim suffices.
 
 At a pose (no cell) the hull is the piece itself, so the bound there is this model's
 exact value; it exceeds the true crossing requirement by at most the stadium's excess
 over the ellipse, w / 4, Jensen's gap, the rim polygon's excess r0 (1/cos(pi/RING) - 1),
-and a thin box's height. Refinement splits cells until their bound is within the
+and a triangle's gap (THIN_M). Refinement splits cells until their bound is within the
 tolerance of that value at sampled poses, exactly as for the paper's model. Pieces longer
 than SUB_PIECE_M are cut into equal parts first, which keeps dx, and so dev, small.
 """
@@ -79,8 +81,10 @@ from fieldc.kernel.geo import geo_of
 from fieldc.kernel.geometry import Beams, Pieces
 
 SUB_PIECE_M = 0.5  # pieces are cut into parts at most this long (keeps Jensen's gap small)
-CRUDE_A = 1.25  # above this stretch, or where the clamp bends f, the box bound is taken
-MAX_PTS = 4 * sweep.MAX_HULL + 8  # two points per hull vertex, and _chain's own room
+CRUDE_A = 1.25  # above this stretch, or where the clamp bends f, the rim is taken
+# crossing_arcs: five points per map for each edge of a hull of up to MAX_HULL vertices,
+# and _chain's own room
+MAX_PTS = 10 * sweep.MAX_HULL + 8
 
 
 @dataclass(frozen=True)
@@ -169,7 +173,7 @@ def sub_pieces(pieces: Pieces, max_len_m: float = SUB_PIECE_M) -> Pieces:
     )
 
 
-THIN_M = 0.01  # a rim edge's box is halved until this thin (its excess is at most that)
+THIN_M = 0.01  # a rim part is halved while its hull may stand this far beyond its crossing points
 MIN_PART_M = 0.01  # or its part this short
 RING = 24  # sides of the polygon around a piece's end disks where the box bound is loose
 
@@ -333,6 +337,118 @@ def crossing_hull(hx, hy, nh, rz, axis_x, e2, rmin2, u2lo, u2hi, px_, py_, ox, o
     return sweep._chain(px_, py_, n, ox, oy), radius, not ok
 
 
+@nb.njit(cache=True, inline="always")
+def _arc(ra, ya, dr, dy, t0, t1, u2, e2, rmin2, axis_x, px_, py_, n):
+    """The crossing points of the edge r(t) = ra + dr t, y(t) = ya + dy t, t in [t0, t1]
+    (every point protected), for one lateral u^2, held by at most five points appended to
+    (px_, py_) from n: where f is the clamp's constant, the two ends; where it is concave
+    (f = sqrt(r^2 + u^2 - e^2), f'' < 0), x(t) = f(r(t)) is concave and y(t) affine, so
+    the curve lies in the triangle of its ends and its end tangents' meeting point.
+    Returns (n, the triangle's gap to the curve at that point: how loose it is)."""
+    rc = math.sqrt(max(rmin2 - u2, 0.0))  # f is constant below rc (the clamp)
+    gap = 0.0
+    ta, tb = t0, t1
+    if dr != 0.0:
+        tc = (rc - ra) / dr
+        if ta < tc < tb:  # the kink: a constant part, then a concave one
+            if dr > 0.0:
+                lo_t, lo_u = ta, tc  # constant on [ta, tc]
+            else:
+                lo_t, lo_u = tc, tb  # constant on [tc, tb]
+            x = _f(ra + dr * lo_t, u2, e2, rmin2)
+            px_[n], py_[n] = axis_x + x, ya + dy * lo_t
+            px_[n + 1], py_[n + 1] = axis_x + x, ya + dy * lo_u
+            n += 2
+            if dr > 0.0:
+                ta = tc
+            else:
+                tb = tc
+    x0, x1 = _f(ra + dr * ta, u2, e2, rmin2), _f(ra + dr * tb, u2, e2, rmin2)
+    px_[n], py_[n] = axis_x + x0, ya + dy * ta
+    px_[n + 1], py_[n + 1] = axis_x + x1, ya + dy * tb
+    n += 2
+    if dr == 0.0 or dy == 0.0 or tb <= ta:
+        return n, gap  # x or y constant along the part: its ends hold it
+    r0, r1 = max(ra + dr * ta, rc), max(ra + dr * tb, rc)
+    if r0 == rc and r1 == rc:
+        return n, gap  # all on the constant part
+    # end slopes dx/dt = dr f'(r), f' = r / f (from the right at the kink), infinite
+    # where f = 0 (the protected radius e itself)
+    s0 = math.copysign(np.inf, dr) if x0 <= 0.0 else dr * r0 / x0
+    s1 = math.copysign(np.inf, dr) if x1 <= 0.0 else dr * r1 / x1
+    if math.isinf(s0) and math.isinf(s1):
+        return n, gap
+    if math.isinf(s0):  # the tangent at ta is t = ta
+        ts, xs = ta, x1 + s1 * (ta - tb)
+    elif math.isinf(s1):
+        ts, xs = tb, x0 + s0 * (tb - ta)
+    else:
+        if s0 - s1 <= 1e-12 * (abs(s0) + abs(s1)):
+            return n, gap  # straight
+        ts = (x1 - x0 + s0 * ta - s1 * tb) / (s0 - s1)
+        ts = min(tb, max(ta, ts))
+        xs = x0 + s0 * (ts - ta)
+    px_[n], py_[n] = axis_x + xs, ya + dy * ts
+    n += 1
+    gap = xs - _f(ra + dr * ts, u2, e2, rmin2)
+    return n, max(gap, 0.0)
+
+
+@nb.njit(cache=True)
+def crossing_arcs(hx, hy, nh, rz, axis_x, e2, rmin2, u2lo, u2hi, px_, py_, ox, oy):
+    """The crossing points of the convex polygon (hx, hy)[:nh] (1: a point, 2: a
+    segment) dilated by rz, for a link whose lateral |u|^2 ranges over [u2lo, u2hi]:
+    into (ox, oy) counter-clockwise. Returns (count, radius, gap): their convex hull
+    dilated by radius holds every crossing point; count 0 when every point is blind;
+    gap: how far the hull may stand beyond them (its triangles' gaps to their curves).
+
+    A protected point p = k + z (k in the polygon K, |z| <= rz) lies beyond the link's
+    blind radius rb; its crossing points run at its height from f_lo(r_p) to f_hi(r_p).
+    On K's row through k, from its left boundary point L to its right one R, both maps
+    are non-decreasing and r_L - rz <= r_p <= r_R + rz: the crossing points lie between
+    f_lo of the row's left end, K shifted by -rz and clipped to r >= rb, and f_hi of its
+    right end, K shifted by +rz, at k's height, within rz of p's. So the images of K's
+    edges shifted by -rz under f_lo and by +rz under f_hi, clipped to r >= rb (the clip
+    chord's image is its ends'), hold both ends of every row, and their hull dilated by
+    rz (+ 1e-9 m for rounding) holds every crossing point."""
+    rb = math.sqrt(max(rmin2 - u2hi, 0.0))
+    rmax = -np.inf
+    for k in range(nh):
+        rmax = max(rmax, hx[k] - axis_x + rz)
+    if rmax <= 0.0 or rmax * rmax + u2hi < rmin2:
+        return 0, 0.0, 0.0  # blind: no point is protected
+    n = 0
+    gap = 0.0
+    n_edges = 1 if nh <= 2 else nh
+    for k in range(n_edges):
+        k1 = k + 1 if k + 1 < nh else 0
+        dy = hy[k1] - hy[k]
+        dr = hx[k1] - hx[k]
+        if nh == 1:
+            dr, dy = 0.0, 0.0
+        for side in range(2):
+            u2 = u2lo if side == 0 else u2hi
+            ra = hx[k] - axis_x + (-rz if side == 0 else rz)
+            # the part with r >= rb (and r > 0)
+            t0, t1 = 0.0, 1.0
+            if dr == 0.0:
+                if ra < rb or ra <= 0.0:
+                    continue
+            else:
+                tb_ = (rb - ra) / dr
+                if dr > 0.0:
+                    t0 = max(t0, tb_)
+                else:
+                    t1 = min(t1, tb_)
+                if t1 < t0:
+                    continue
+            n, g = _arc(ra, hy[k], dr, dy, t0, t1, u2, e2, rmin2, axis_x, px_, py_, n)
+            gap = max(gap, g)
+    if n == 0:
+        return 0, 0.0, 0.0
+    return sweep._chain(px_, py_, n, ox, oy), rz + 1e-9, gap
+
+
 # ---- one cell -------------------------------------------------------------------------
 
 
@@ -356,25 +472,6 @@ def _scratch(n_beams, n_pieces, n_joints):
         np.zeros(m),
         np.zeros((64, 2)),
     )
-
-
-@nb.njit(cache=True, inline="always")
-def _extent(ox, oy, n):
-    """Width and height of the points (ox, oy)[:n]."""
-    x0, x1, y0, y1 = np.inf, -np.inf, np.inf, -np.inf
-    for k in range(n):
-        x0, x1 = min(x0, ox[k]), max(x1, ox[k])
-        y0, y1 = min(y0, oy[k]), max(y1, oy[k])
-    return x1 - x0, y1 - y0
-
-
-@nb.njit(cache=True, inline="always")
-def _wide(box, ox, oy, n) -> bool:
-    """Is the crossing hull (ox, oy)[:n] the box bound, and neither thin nor empty?"""
-    if not box or n == 0:
-        return False
-    wx, wy = _extent(ox, oy, n)
-    return min(wx, wy) > THIN_M
 
 
 @nb.njit(cache=True)
@@ -479,9 +576,10 @@ def _cell(c, h, bounded, arm, rim, geo, ub, uc, sg, scratch, want_near, part=0):
                 hi_all = max(hi_all, i1)
             continue
         for k in range(start[s], start[s + 1]):
-            # the edge whole, else halved while its crossing points' box, at the centre
-            # pose or over the cell, is neither thin nor short (a cell is cut at least
-            # as its centre is, so its bound tends to its centre's as the cell shrinks)
+            # the edge whole, else halved while its crossing points' hull at the centre
+            # pose may stand more than THIN_M beyond them and the part is not short (the
+            # same cut for a cell as for its centre: the hull is continuous in the edge's
+            # swept polygon, so a cell's bound tends to its centre's as the cell shrinks)
             ex, ey = eb[k, 0] - ea[k, 0], eb[k, 1] - ea[k, 1]
             length = math.hypot(ex, ey)
             stack[0, 0], stack[0, 1] = 0.0, 1.0
@@ -495,31 +593,19 @@ def _cell(c, h, bounded, arm, rim, geo, ub, uc, sg, scratch, want_near, part=0):
                 cx1, cy1 = jx[m] + cs * v1x - sn * v1y, jy[m] + sn * v1x + cs * v1y
                 hx[0], hy[0], hx[1], hy[1] = cx0, cy0, cx1, cy1
                 nh = 1 if cx0 == cx1 and cy0 == cy1 else 2
-                nc, rc, box = crossing_hull(hx, hy, nh, 0.0, axis_x, e2, rmin2, u2lo[m], u2hi[m],
+                nc, rc, gap = crossing_arcs(hx, hy, nh, 0.0, axis_x, e2, rmin2, u2lo[m], u2hi[m],
                                             ptx, pty, ox, oy)  # fmt: skip
-                cut = _wide(box, ox, oy, nc)
-                swept = not bounded  # (ox, oy)[:nc] holds what is folded
-                if bounded and not cut:
-                    # the cell's own hull: where it is the box bound (f bends within the
-                    # cell's reach, or the centre was blind) it is cut by that box too
-                    nh, rem = sweep.zonotope_hull(cx0, cy0, cx1, cy1, math.hypot(v0x, v0y),
-                                                  math.hypot(v1x, v1y), m, jx, jy, h, lengths,
-                                                  sc, hx, hy)  # fmt: skip
-                    nc, rc, box = crossing_hull(hx, hy, nh, rem, axis_x, e2, rmin2, u2lo[m],
-                                                u2hi[m], ptx, pty, ox, oy)  # fmt: skip
-                    cut = _wide(box, ox, oy, nc)
-                    swept = True
-                if cut and (f1 - f0) * length > MIN_PART_M and depth + 2 <= 64:
+                if gap > THIN_M and (f1 - f0) * length > MIN_PART_M and depth + 2 <= 64:
                     mid = 0.5 * (f0 + f1)
                     stack[depth, 0], stack[depth, 1] = f0, mid
                     stack[depth + 1, 0], stack[depth + 1, 1] = mid, f1
                     depth += 2
                     continue
-                if not swept:
+                if bounded:
                     nh, rem = sweep.zonotope_hull(cx0, cy0, cx1, cy1, math.hypot(v0x, v0y),
                                                   math.hypot(v1x, v1y), m, jx, jy, h, lengths,
                                                   sc, hx, hy)  # fmt: skip
-                    nc, rc, _ = crossing_hull(hx, hy, nh, rem, axis_x, e2, rmin2, u2lo[m],
+                    nc, rc, _ = crossing_arcs(hx, hy, nh, rem, axis_x, e2, rmin2, u2lo[m],
                                               u2hi[m], ptx, pty, ox, oy)  # fmt: skip
                 if nc == 0:
                     continue
