@@ -19,6 +19,12 @@ Deciding that without the whole build, and exactly as the build would:
 
 Where 2 or 3 cannot decide, the build's own stages (cluster, envelope, refine, fields)
 decide, so the answer is the build's in every case.
+
+With slew (docs/slewing.md) the same steps run on the searched scanner's slewing kernel
+(the build's geometry stage makes it), the cells widened by latency + slew.window as the
+build's refine widens them. A scan plane that the dilated arm reaches, or that holds the
+slew axis, is refused by the machine check (reasons plane and side); a plane moved to the
+other side of the axis would protect the other slew direction (side).
 """
 
 from __future__ import annotations
@@ -42,7 +48,9 @@ RANGE = "range"  # a distance beyond the model's range
 NOT_PROVED = "not-proved"  # refine reached its depth limit
 INPUT = "input"  # the candidate is not a valid machine (e.g. a resolution the model lacks)
 ERROR = "error"  # the evaluation raised: a bug, or a worker lost
-REASONS = (FEASIBLE, FOV, SCANNER, RANGE, NOT_PROVED, INPUT, ERROR)
+PLANE = "plane"  # slew: the dilated arm reaches the scan plane
+SIDE = "side"  # slew: the plane holds the slew axis, or is on the other side of it
+REASONS = (FEASIBLE, FOV, SCANNER, RANGE, NOT_PROVED, INPUT, ERROR, PLANE, SIDE)
 
 
 @dataclass(frozen=True)
@@ -79,19 +87,34 @@ def classify(exc: Exception) -> str:
     return INPUT
 
 
+def input_reason(exc: InputError) -> str:
+    """The reason of the machine check's refusal of a candidate: plane or side (the scan
+    plane's offset, docs/slewing.md), else input."""
+    text = str(exc)
+    if "reaches the scan plane" in text:
+        return PLANE
+    if "holds the slew axis" in text:
+        return SIDE
+    return INPUT
+
+
 def widened_halves(machine, halves_deg: np.ndarray) -> np.ndarray:
-    """The cells as the refine stage proves them: widened by max_speed * latency."""
-    if machine.switching.latency_s <= 0:
-        return halves_deg
-    widen = np.array(
-        [(j.max_speed_deg_s or 0.0) * machine.switching.latency_s for j in machine.arm.joints]
+    """The cells as the refine stage proves them: widened by max_speed * latency (with
+    slew, latency + slew.window)."""
+    during = machine.switching.latency_s + (
+        machine.slew.window_s if machine.slew is not None else 0.0
     )
+    if during <= 0:
+        return halves_deg
+    widen = np.array([(j.max_speed_deg_s or 0.0) * during for j in machine.arm.joints])
     return halves_deg + widen[None, :]
 
 
-def decide(state: build.State) -> Feasibility:
+def decide(state: build.State, whole=None) -> Feasibility:
     """state: after the build's grid and geometry stages. The message is located as
-    `fieldc build` locates it (file:line:col of the key it names)."""
+    `fieldc build` locates it (file:line:col of the key it names). whole: the machine
+    with its `scanners:` list when state.machine is one scanner's view of it: the
+    message's scanner.KEY is then that scanner's scanners[k].KEY, as the build says."""
     from dataclasses import replace
 
     from fieldc.machine.locate import locate_message
@@ -99,7 +122,15 @@ def decide(state: build.State) -> Feasibility:
     found = _decide(state)
     if not found.message:
         return found
-    return replace(found, message=locate_message(state.machine, found.message))
+    message, machine = found.message, state.machine
+    if whole is not None and whole.scanners:
+        k = whole.scanners.index(state.machine.scanner)
+        prefix = f"{whole.source_path}: " if whole.source_path else ""
+        body = message[len(prefix) :] if prefix and message.startswith(prefix) else message
+        if body.startswith("scanner."):
+            message = f"{prefix}scanners[{k}].{body[len('scanner.') :]}"
+        machine = whole
+    return replace(found, message=locate_message(machine, message))
 
 
 def _decide(state: build.State) -> Feasibility:

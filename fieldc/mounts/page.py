@@ -1,7 +1,8 @@
 """The search's report page: one map per rotation, mirroring, model and resolution of
 the estimated mean field area over the positions, infeasible positions marked by their
-reason, the machine's current mount circled with its rank. Plain HTML with inline SVG,
-no scripts; same input, same bytes."""
+reason, the machine's current mount circled with its rank. With slew, one map per offset
+as well, and beside each a second map of the estimated slowest permitted slew speed.
+Plain HTML with inline SVG, no scripts; same input, same bytes."""
 
 from __future__ import annotations
 
@@ -19,6 +20,11 @@ MARKS = {
     "input": ("I", "#5d4037", "not a valid machine (e.g. a resolution the model lacks)"),
     "error": ("E", "#000000", "the evaluation failed"),
 }
+SLEW_MARKS = {
+    "plane": ("W", "#1565c0", "the dilated arm reaches the scan plane"),
+    "side": ("A", "#00838f", "the scan plane holds the slew axis or is on its other side"),
+}
+ALL_MARKS = {**MARKS, **SLEW_MARKS}
 SIZE = 360  # px, the map's plotting square
 PAD = 46
 
@@ -40,7 +46,20 @@ def _spacing(values: list[float]) -> float:
     return min(gaps) if gaps else 0.2
 
 
-def _map(rows: list[Row], lo: float, hi: float, title: str) -> str:
+def _area(q) -> float:
+    return q.mean_area_m2
+
+
+def _map(
+    rows: list[Row],
+    lo: float,
+    hi: float,
+    title: str,
+    value=_area,
+    shown: str = "{:.3f} m2",
+) -> str:
+    """value(quality): what the colour shows (the mean field area by default); shown: its
+    format in the tooltips."""
     xs = [r.outcome.candidate.x_m for r in rows]
     ys = [r.outcome.candidate.y_m for r in rows]
     dx, dy = _spacing(xs), _spacing(ys)
@@ -69,9 +88,9 @@ def _map(rows: list[Row], lo: float, hi: float, title: str) -> str:
         x, y = px(c.x_m) - w / 2, py(c.y_m) - h / 2
         tip = f"{c.label}: "
         if r.rank is not None and r.outcome.quality is not None:
-            a = r.outcome.quality.mean_area_m2
+            a = value(r.outcome.quality)
             t = 0.0 if hi <= lo else (a - lo) / (hi - lo)
-            tip += f"rank {r.rank}, {a:.3f} m2"
+            tip += f"rank {r.rank}, {shown.format(a)}"
             out.append(
                 f'<rect x="{x:.1f}" y="{y:.1f}" width="{w:.1f}" height="{h:.1f}" '
                 f'fill="{_colour(t)}"><title>{html.escape(tip)}</title></rect>'
@@ -82,7 +101,7 @@ def _map(rows: list[Row], lo: float, hi: float, title: str) -> str:
                     f'fill="white" font-weight="bold">{r.rank}</text>'
                 )
         else:
-            letter, colour, _ = MARKS.get(f.reason, MARKS["error"])
+            letter, colour, _ = ALL_MARKS.get(f.reason, MARKS["error"])
             tip += f.message or f.reason
             out.append(
                 f'<rect x="{x:.1f}" y="{y:.1f}" width="{w:.1f}" height="{h:.1f}" fill="#eeeeee" '
@@ -108,12 +127,31 @@ def _map(rows: list[Row], lo: float, hi: float, title: str) -> str:
     return "\n".join(out)
 
 
-def page(machine: str, rows: list[Row], builds: list[dict], coarsen: float) -> bytes:
+def _speed(q) -> float:
+    return q.slowest_speed_dps
+
+
+def page(
+    machine: str,
+    rows: list[Row],
+    builds: list[dict],
+    coarsen: float,
+    scanner: str | None = None,
+) -> bytes:
+    """scanner: with slew, the searched scanner's name ("" for `scanner:`): the maps are
+    per offset too, each with a map of the slowest permitted slew speed beside it."""
+    slewing = scanner is not None
     views: dict[tuple, list[Row]] = defaultdict(list)
     for r in rows:
         views[r.outcome.candidate.view].append(r)
     areas = [r.outcome.quality.mean_area_m2 for r in rows if r.outcome.quality is not None]
     lo, hi = (min(areas), max(areas)) if areas else (0.0, 1.0)
+    speeds = [
+        r.outcome.quality.slowest_speed_dps
+        for r in rows
+        if r.outcome.quality is not None and r.outcome.quality.slowest_speed_dps is not None
+    ]
+    s_lo, s_hi = (min(speeds), max(speeds)) if speeds else (0.0, 1.0)
     n = sum(1 for r in rows if r.outcome.candidate.index >= 0)
     k = sum(1 for r in rows if r.rank is not None and r.outcome.candidate.index >= 0)
     current = next((r for r in rows if r.current), None)
@@ -131,6 +169,14 @@ def page(machine: str, rows: list[Row], builds: list[dict], coarsen: float) -> b
         f"{hi:.3f} m&sup2;), from exact requirements on the lookup grid coarsened "
         f"{fmt(coarsen)} times. Numbers: the three best ranks.</p>",
     ]
+    if slewing:
+        who = f"scanner '{html.escape(scanner)}'" if scanner else "the scanner"
+        parts.append(
+            f"<p>The search moves {who} and its scan plane (offset). Beside each map of the "
+            "area, a map of the estimated slowest permitted slew speed over the coarse "
+            f"cells (dark = {s_lo:g} deg/s, yellow = {s_hi:g} deg/s: faster is better); "
+            "the ranks are by area.</p>"
+        )
     if current is not None:
         where = (
             f"ranks {current.rank} of {k}"
@@ -138,21 +184,30 @@ def page(machine: str, rows: list[Row], builds: list[dict], coarsen: float) -> b
             else f"is infeasible ({html.escape(current.outcome.feasibility.reason)})"
         )
         parts.append(f"<p>The machine's current mount (circled) {where}.</p>")
+    marks = ALL_MARKS if slewing else MARKS
     legend = "".join(
         f'<li><b style="color:{c}">{letter}</b> {html.escape(text)}</li>'
-        for letter, c, text in MARKS.values()
+        for letter, c, text in marks.values()
     )
     parts.append(f"<ul>{legend}</ul>")
     for view, members in sorted(views.items(), key=lambda kv: kv[0]):
-        rot, mirrored, model, res = view
+        plane = f"offset {fmt(view[0])} m, " if slewing else ""
+        rot, mirrored, model, res = view[1:] if slewing else view
         title = (
-            f"rotation {fmt(rot)} deg{', mirrored' if mirrored else ''}, {model} at {fmt(res)} deg"
+            f"{plane}rotation {fmt(rot)} deg{', mirrored' if mirrored else ''}, {model} at "
+            f"{fmt(res)} deg"
         )
         parts.append(f"<figure>{_map(members, lo, hi, title)}</figure>")
+        if slewing:
+            speed_map = _map(members, s_lo, s_hi, f"{title}: slowest slew speed", _speed,
+                             "slowest slew speed {:g} deg/s")  # fmt: skip
+            parts.append(f"<figure>{speed_map}</figure>")
     if builds:
         parts.append("<h2>Full builds</h2><table><tr>")
-        head = ("rank", "label", "mean_area_m2", "estimate_m2", "estimate_error", "largest_mm",
-                "verified", "folder")  # fmt: skip
+        head: tuple[str, ...] = ("rank", "label", "mean_area_m2", "estimate_m2", "estimate_error",
+                                 "largest_mm", "verified", "folder")  # fmt: skip
+        if slewing:
+            head = (*head[:5], "slowest_speed_dps", "estimate_speed_dps", *head[5:])
         parts.append("".join(f"<th>{h}</th>" for h in head) + "</tr>")
         for b in builds:
             cells = "".join(f"<td>{html.escape(str(b[h]))}</td>" for h in head)

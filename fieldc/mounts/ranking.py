@@ -1,11 +1,14 @@
 """The ranking of a search: feasible candidates by estimated mean field area (then
 largest distance, beams in use, the mount itself), infeasible ones after them in the
 search's order; and its documents ranking.csv and ranking.json (same input, same bytes:
-no timings)."""
+no timings). With slew, every row has the scan plane's offset and the estimate's slowest
+permitted slew speed (offset_m, slowest_speed_dps: empty, or null, without slew); the
+ranking stays by area."""
 
 from __future__ import annotations
 
 import csv
+import math
 import io
 from dataclasses import dataclass
 
@@ -14,9 +17,9 @@ from fieldc.mounts.evaluate import Built, Outcome
 
 FORMAT = "fieldc.mounts/1"
 COLUMNS = (
-    "rank", "label", "x_m", "y_m", "rotation_deg", "mirrored", "model", "resolution_deg",
-    "feasible", "reason", "mean_area_m2", "largest_mm", "beams_in_use", "near_m", "flagged",
-    "current", "pose", "message",
+    "rank", "label", "x_m", "y_m", "offset_m", "rotation_deg", "mirrored", "model",
+    "resolution_deg", "feasible", "reason", "mean_area_m2", "slowest_speed_dps", "largest_mm",
+    "beams_in_use", "near_m", "flagged", "current", "pose", "message",
 )  # fmt: skip
 
 
@@ -54,6 +57,7 @@ def row_dict(row: Row) -> dict:
         "label": c.label,
         "x_m": c.x_m,
         "y_m": c.y_m,
+        "offset_m": c.offset_m,
         "rotation_deg": c.rotation_deg,
         "mirrored": c.mirrored,
         "model": c.model,
@@ -61,6 +65,7 @@ def row_dict(row: Row) -> dict:
         "feasible": f.feasible,
         "reason": f.reason,
         "mean_area_m2": None if q is None else round(q.mean_area_m2, 6),
+        "slowest_speed_dps": None if q is None else q.slowest_speed_dps,
         "largest_mm": None if q is None else q.largest_mm,
         "beams_in_use": None if q is None else q.beams_in_use,
         "near_m": round(f.near_m, 6) if f.near_m != float("inf") else None,
@@ -81,9 +86,13 @@ def ranking_csv(rows: list[Row]) -> bytes:
     return out.getvalue().encode()
 
 
-def build_dict(rank_of: int | None, folder: str, b: Built, estimate: float | None) -> dict:
+def build_dict(
+    rank_of: int | None, folder: str, b: Built, estimate: float | None, speed=None
+) -> dict:
+    """speed: with slew, the estimate's slowest permitted slew speed (deg/s); the full
+    build's is added beside it. Without slew the dict has neither."""
     full = b.quality.mean_area_m2
-    return {
+    out = {
         "rank": rank_of,
         "label": b.candidate.label,
         "folder": folder,
@@ -93,13 +102,31 @@ def build_dict(rank_of: int | None, folder: str, b: Built, estimate: float | Non
         "estimate_m2": None if estimate is None else round(estimate, 6),
         "estimate_error": None if estimate is None else round(estimate / full - 1.0, 6),
         "verified": b.verified,
-        "tightness": round(b.tightness, 6),
+        # a /2 build (several scanners, or slew) has no tightness measure: NaN, null here
+        "tightness": None if math.isnan(b.tightness) else round(b.tightness, 6),
     }
+    if b.quality.slowest_speed_dps is not None:
+        out["slowest_speed_dps"] = b.quality.slowest_speed_dps
+        out["estimate_speed_dps"] = speed
+    return out
+
+
+SPEED_WHAT = (
+    "the slowest of the coarse cells' permitted slew speeds, as the build computes each "
+    "cell's (certified, at most slew.max_speed, rounded down to 0.01 deg/s)"
+)
 
 
 def ranking_json(
-    machine: str, search: str, coarsen: float, rows: list[Row], builds: list[dict]
+    machine: str,
+    search: str,
+    coarsen: float,
+    rows: list[Row],
+    builds: list[dict],
+    scanner: str | None = None,
 ) -> bytes:
+    """scanner: with slew, the searched scanner's name ("" for `scanner:`); None
+    without slew (the document has no scanner or speed entries then)."""
     errors = [abs(b["estimate_error"]) for b in builds if b["estimate_error"] is not None]
     current = next((row_dict(r) for r in rows if r.current), None)
     doc = {
@@ -118,4 +145,7 @@ def ranking_json(
         "builds": builds,
         "ranking": [row_dict(r) for r in rows],
     }
+    if scanner is not None:
+        doc["estimate"]["slowest_speed"] = SPEED_WHAT  # type: ignore[index]
+        doc = {"format": FORMAT, "machine": machine, "scanner": scanner, **doc}
     return dumps(doc)

@@ -1,6 +1,7 @@
 """`fieldc mounts`: the search from the machine file to its output folder.
 
-load the machine and the search space -> candidates (plus the current mount when the
+load the machine and the search space (with a `scanners:` list: the scanner it moves,
+the first unless `mounts.scanner` names another) -> candidates (plus the current mount when the
 search lacks it) -> every candidate's feasibility and estimate on the engine -> ranking
 -> full proved and verified builds of the best N (and of the current mount) on the
 engine -> the output folder, written atomically.
@@ -36,6 +37,10 @@ class Result:
     seconds_search: float
     seconds_builds: float
     workers: int
+    # with slew: the searched scanner's name ("" for `scanner:`) and the best mount's
+    # estimated slowest permitted slew speed; left out of as_dict without slew
+    scanner: str | None = None
+    best_speed_dps: float | None = None
 
     def text(self) -> str:
         lines = [
@@ -44,16 +49,30 @@ class Result:
             f"search {self.seconds_search:.1f} s, builds {self.seconds_builds:.1f} s",
             f"  best: {self.best or 'none'}; current mount rank: {self.current_rank or '-'}",
         ]
+        if self.scanner is not None:
+            who = f"scanner {self.scanner}" if self.scanner else "the scanner"
+            speed = "-" if self.best_speed_dps is None else f"{self.best_speed_dps:g} deg/s"
+            lines[0] += f", {who}"
+            lines.append(f"  best's slowest permitted slew speed (estimate): {speed}")
         for b in self.builds:
+            speed = ""
+            if "slowest_speed_dps" in b:
+                speed = (
+                    f", slowest slew speed {b['slowest_speed_dps']:g} deg/s (estimate "
+                    f"{b['estimate_speed_dps']:g})"
+                )
             lines.append(
                 f"  {b['folder']}: mean field area {b['mean_area_m2']:.3f} m2 (estimate "
-                f"{b['estimate_m2']:.3f}, error {100 * b['estimate_error']:+.1f} %), "
+                f"{b['estimate_m2']:.3f}, error {100 * b['estimate_error']:+.1f} %){speed}, "
                 f"verified {'yes' if b['verified'] else 'NO'}"
             )
         return "\n".join(lines)
 
     def as_dict(self) -> dict:
-        return dict(self.__dict__)
+        out = dict(self.__dict__)
+        if self.scanner is None:
+            del out["scanner"], out["best_speed_dps"]
+        return out
 
 
 def search_mounts(
@@ -75,12 +94,13 @@ def search_mounts(
             f"{machine_path}: clustering.workload: fieldc mounts sends workers the machine "
             "as text and cannot send a workload file yet; search without it"
         )
-    space, _ = load_search(machine_path, search_path)
+    space, _ = load_search(machine_path, search_path, machine)
     target = Path(out_dir) if out_dir else Path("out") / f"{machine.name}-mounts"
     check_target(target)
     text = machine.source_text
     items = candidates(space, machine)
-    now = current_mount(machine)
+    now = current_mount(machine, space.scanner)
+    scanner = None if machine.slew is None else now.scanner
     if not any(c.key == now.key for c in items):
         items.append(now)
     begun = time.monotonic()
@@ -110,14 +130,15 @@ def search_mounts(
         )
         for rel, data in b.files.items():
             files[f"{name}/{rel}"] = data
-        estimate = row.outcome.quality.mean_area_m2 if row.outcome.quality else None
-        builds.append(build_dict(row.rank, name, b, estimate))
+        q = row.outcome.quality
+        estimate = q.mean_area_m2 if q else None
+        builds.append(build_dict(row.rank, name, b, estimate, q.slowest_speed_dps if q else None))
     source = search_path or machine_path
     files["ranking.csv"] = ranking_csv(rows)
-    files["ranking.json"] = ranking_json(machine.name, source, space.coarsen, rows, builds)
+    files["ranking.json"] = ranking_json(machine.name, source, space.coarsen, rows, builds, scanner)
     if best:
         files["best.yaml"] = machine_text(text, best[0].outcome.candidate).encode()
-    files["report.html"] = page(machine.name, rows, builds, space.coarsen)
+    files["report.html"] = page(machine.name, rows, builds, space.coarsen, scanner)
     failed = [b for b in builds if not b["verified"]]
     if failed:
         raise CoverageError(
@@ -135,6 +156,10 @@ def search_mounts(
         seconds_search=round(searched - start, 3),
         seconds_builds=round(time.monotonic() - searched, 3),
         workers=n_workers,
+        scanner=scanner,
+        best_speed_dps=(
+            best[0].outcome.quality.slowest_speed_dps if best and best[0].outcome.quality else None
+        ),
     )
 
 

@@ -15,6 +15,9 @@ mounts:
   model: [LMS151, LMS111]                   # default: the machine's
   resolution: [0.5]                         # degrees; default: the machine's
   coarsen: 2                                # the estimate's grid: each joint's step times this
+  # with slew (docs/slewing.md): the scanner searched, and its scan plane's offset
+  # scanner: left                           # a name of scanners:; default: the first
+  # offset: {from: 0.9, to: 1.5, step: 0.2} # metres (w); default: the scanner's own
 ```
 """
 
@@ -26,10 +29,14 @@ from dataclasses import dataclass
 from fieldc.catalog import MODELS
 from fieldc.errors import InputError, Problem
 from fieldc.machine.check import _read_bytes
+from fieldc.machine.model import Machine
 from fieldc.machine.values import POSITIVE, Bound, Reader, got
 from fieldc.machine.yamlmarks import Marked, load_marked
 
-MOUNTS_KEYS = ("position", "points", "rotation", "mirrored", "model", "resolution", "coarsen")
+MOUNTS_KEYS = (
+    "position", "points", "scanner", "offset", "rotation", "mirrored", "model", "resolution",
+    "coarsen",
+)  # fmt: skip
 POSITION_KEYS = ("x", "y")
 RANGE_KEYS = ("from", "to", "step")
 MAX_CANDIDATES = 100_000
@@ -44,6 +51,9 @@ class SearchSpace:
     points_m: the positions ((x, y) metres), the x-y grid in x-major order or the list.
     grid_shape: (n_x, n_y) when the positions are a grid, else None.
     rotations_deg, mirrored, models, resolutions_deg: None = the machine's own value.
+    offsets_m: the scan plane's lateral positions w (slewing machines only); None = the
+    scanner's own. scanner: the name of the scanner searched (a machine with a
+    `scanners:` list); None = the first.
     coarsen: the estimate's grid has each joint's step times this (>= 1).
     source: where the section was read (file name), for messages and the report.
     """
@@ -56,30 +66,44 @@ class SearchSpace:
     resolutions_deg: tuple[float, ...] | None = None
     coarsen: float = 2.0
     source: str = ""
+    offsets_m: tuple[float, ...] | None = None
+    scanner: str | None = None
 
     @property
     def size(self) -> int:
         return len(self.points_m) * math.prod(
             len(axis) if axis is not None else 1
-            for axis in (self.rotations_deg, self.mirrored, self.models, self.resolutions_deg)
+            for axis in (
+                self.offsets_m,
+                self.rotations_deg,
+                self.mirrored,
+                self.models,
+                self.resolutions_deg,
+            )
         )
 
 
-def load_search(machine_path: str, search_path: str | None) -> tuple[SearchSpace, str]:
+def load_search(
+    machine_path: str, search_path: str | None, machine: Machine | None = None
+) -> tuple[SearchSpace, str]:
     """The search space from search_path (a file with a `mounts:` section), or from the
     machine file's own `mounts:` section. Returns (space, the search file's text, "" when
-    it is the machine file's section)."""
+    it is the machine file's section). With machine, the keys that depend on it (scanner,
+    offset) are checked against it."""
     path = search_path or machine_path
     text = _read_text(path)
-    space = check_search_text(text, path, in_machine=search_path is None)
+    space = check_search_text(text, path, in_machine=search_path is None, machine=machine)
     return space, ("" if search_path is None else text)
 
 
-def check_search_text(text: str, path: str, in_machine: bool = False) -> SearchSpace:
+def check_search_text(
+    text: str, path: str, in_machine: bool = False, machine: Machine | None = None
+) -> SearchSpace:
     """Check the `mounts:` section in text (a search file, or the machine file when
-    in_machine: other top-level keys are the machine checker's)."""
+    in_machine: other top-level keys are the machine checker's). With machine (checked):
+    `offset` only when it slews, `scanner` one of its `scanners:` names."""
     root, problems = load_marked(text, path)
-    reader = _SearchReader(path)
+    reader = _SearchReader(path, machine)
     reader.problems.extend(problems)
     space = None
     if root is None or not root.is_mapping or "mounts" not in root.value:
@@ -110,6 +134,10 @@ def _read_text(path: str) -> str:
 
 
 class _SearchReader(Reader):
+    def __init__(self, path: str, machine: Machine | None = None):
+        super().__init__(path)
+        self.machine = machine
+
     def section(self, node: Marked) -> SearchSpace | None:
         m = self.mapping(node, "mounts", MOUNTS_KEYS)
         if m is None:
@@ -134,6 +162,8 @@ class _SearchReader(Reader):
                     grid_shape = (len(xs), len(ys))
         else:
             points = self.points(m["points"])
+        scanner = self.scanner_name(m)
+        offsets = self.offset_axis(m)
         rotations = self.opt_axis(m, "rotation", "degrees")
         mirrored = self.opt_list(m, "mirrored", lambda n, k: self.boolean(n, k), "true or false")
         models = self.opt_list(m, "model", self.model, "scanner models")
@@ -143,8 +173,8 @@ class _SearchReader(Reader):
         coarsen = 2.0
         if "coarsen" in m:
             coarsen = self.number(m["coarsen"], "mounts.coarsen", Bound(ge=1.0, le=1000.0))  # type: ignore[assignment]
-        axes = (rotations, mirrored, models, resolutions)
-        if points is None or coarsen is None or any(a is False for a in axes):
+        axes = (offsets, rotations, mirrored, models, resolutions)
+        if points is None or scanner is False or coarsen is None or any(a is False for a in axes):
             return None
         assert points is not None
         space = SearchSpace(
@@ -156,6 +186,8 @@ class _SearchReader(Reader):
             resolutions_deg=resolutions,  # type: ignore[arg-type]
             coarsen=float(coarsen),
             source=self.path,
+            offsets_m=offsets,  # type: ignore[arg-type]
+            scanner=scanner,  # type: ignore[arg-type]
         )
         if space.size > MAX_CANDIDATES:
             self.add(
@@ -166,6 +198,42 @@ class _SearchReader(Reader):
             )
             return None
         return space
+
+    def scanner_name(self, m: dict[str, Marked]) -> str | None | bool:
+        """`scanner`: a name of the machine's `scanners:` list (None when not given;
+        False when refused)."""
+        if "scanner" not in m:
+            return None
+        node = m["scanner"]
+        machine = self.machine
+        if machine is None:  # checked when the machine is at hand
+            name = self.identifier(node, "mounts.scanner", "a scanner name")
+            return False if name is None else name
+        if not machine.scanners:
+            self.add(
+                node,
+                "mounts.scanner",
+                "only used with a scanners: list (it names the scanner the search moves); "
+                "this machine has one scanner: remove mounts.scanner",
+            )
+            return False
+        names = tuple(s.name for s in machine.scanners)
+        name = self.choice(node, "mounts.scanner", names, " (a name of the machine's scanners)")
+        return False if name is None else name
+
+    def offset_axis(self, m: dict[str, Marked]):
+        """`offset`: the scan plane's w (metres), only for a machine with slew."""
+        if "offset" not in m:
+            return None
+        if self.machine is not None and self.machine.slew is None:
+            self.add(
+                m["offset"],
+                "mounts.offset",
+                "only used with a slew section (the lateral position w of the scan plane of "
+                "the slewing model); add slew to the machine or remove mounts.offset",
+            )
+            return False
+        return self.opt_axis(m, "offset", "metres")
 
     def axis(self, node: Marked, key: str, unit: str) -> tuple[float, ...] | None:
         """A list of numbers, or {from, to, step}: from, from + step, ... up to to."""
