@@ -65,11 +65,12 @@ def mounts(
     as_json: bool,
 ) -> None:
     """Search where to mount the scanner: every candidate of the search space (positions,
-    rotations, mirroring, models, resolutions) is checked exactly as `fieldc build` would
-    check it (field of view, the arm reaching the scanner, range) and ranked by its
-    estimated mean field area. Writes ranking.csv, ranking.json, best.yaml (the machine
-    file with the best mount, comments kept), report.html (maps of the ranking) and full
-    builds of the best mounts and of the current one."""
+    rotations, mirroring, models, resolutions; with slew, one scanner's scan plane offset)
+    is checked exactly as `fieldc build` would check it (field of view, the arm reaching
+    the scanner, range) and ranked by its estimated mean field area (with slew, the
+    slowest permitted slew speed beside it). Writes ranking.csv, ranking.json, best.yaml
+    (the machine file with the best mount, comments kept), report.html (maps of the
+    ranking) and full builds of the best mounts and of the current one."""
     from fieldc.mounts.run import search_mounts
     from fieldc.output import emit_json
     from fieldc.progress import Progress

@@ -8,8 +8,8 @@ ranking stays by area."""
 from __future__ import annotations
 
 import csv
-import math
 import io
+import math
 from dataclasses import dataclass
 
 from fieldc.build.emit import dumps
