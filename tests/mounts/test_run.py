@@ -75,6 +75,9 @@ def test_ranking_csv_is_the_json(searched):
     areas = [r["mean_area_m2"] for r in ranked]
     assert areas == sorted(areas) and [r["rank"] for r in ranked] == list(range(1, len(ranked) + 1))
     assert all(r["reason"] != "ok" for r in js if r["rank"] is None)
+    # no slew: the slewing columns are empty (null in the JSON)
+    assert all(r["offset_m"] is None and r["slowest_speed_dps"] is None for r in js)
+    assert {r["offset_m"] for r in table} == {""} == {r["slowest_speed_dps"] for r in table}
 
 
 def test_best_yaml_is_the_machine_with_the_best_mount(searched):
