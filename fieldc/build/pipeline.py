@@ -234,7 +234,10 @@ def speeds(state: State, progress: Progress) -> State:
         table = speed_table(
             m, geo, state.grid.centres_deg, state.grid.halves_deg, state.grid.counts
         )
-        blind = blind_links(m, geo, state.grid.centres_deg)
+        # anywhere in the cell, as widened for the fields (verify samples the cells)
+        during = m.switching.latency_s + m.slew.window_s
+        widen = np.array([(j.max_speed_deg_s or 0.0) * during for j in m.arm.joints])
+        blind = blind_links(m, geo, state.grid.centres_deg, state.grid.halves_deg + widen)
         advance(1)
     links, warning = blind_zone(
         m, blind, state.grid.centres_deg, float(geo.rmin_m), lambda p: describe_pose(m, p)

@@ -87,7 +87,7 @@ def blind_zone(
     """(the links that enter the blind zone, in arm order; the warning naming them with
     the first cell centre where each does, None when none does).
 
-    blind: (n_cells, n_links) bool, the kernel's blind_links at the cell centres."""
+    blind: (n_cells, n_links) bool, the kernel's blind_links over the cells."""
     hit = np.asarray(blind, dtype=bool)
     names = tuple(j.name for m, j in enumerate(machine.arm.joints) if hit[:, m].any())
     if not names:

@@ -38,10 +38,12 @@ SPLIT_PARTS = 3
 @nb.njit(cache=True, parallel=True, nogil=True)
 def _reach(centres, halves, link, va, vb, r0, norms, lengths, base, n_links, n_chunks):
     """(n, n_links): an upper bound of the largest x of each link's dilated body over each
-    cell (radians), and the least x of it at the cell's centre (exact at the pose)."""
+    cell (radians), the least x of it at the cell's centre (exact at the pose), and a
+    lower bound of that least x over the cell."""
     n, n_joints = centres.shape
     top = np.full((n, n_links), -np.inf)
     low = np.full((n, n_links), np.inf)
+    floor = np.full((n, n_links), np.inf)
     for t in nb.prange(n_chunks):
         sc = np.zeros((22, max(sweep.scratch_size(n_joints), 4 * n_joints + 2)))
         zero = np.zeros(n_joints)
@@ -64,11 +66,13 @@ def _reach(centres, halves, link, va, vb, r0, norms, lengths, base, n_links, n_c
                         continue
                     nh, rem = sweep.zonotope_hull(ax, ay, bx, by, norms[s, 0], norms[s, 1], m,
                                                   jx, jy, h, lengths, sc, hx, hy)  # fmt: skip
-                    x = -np.inf
+                    x, x0 = -np.inf, np.inf
                     for q in range(nh):
                         x = max(x, hx[q])
+                        x0 = min(x0, hx[q])
                     top[k, m] = max(top[k, m], x + r0[s] + rem)
-    return top, low
+                    floor[k, m] = min(floor[k, m], x0 - r0[s] - rem)
+    return top, low, floor
 
 
 class SpeedModel:
@@ -93,8 +97,9 @@ class SpeedModel:
         self.base = np.asarray(machine.arm.base_m, dtype=np.float64)
 
     def reach(self, centres_deg, halves_deg):
-        """(top, low): (n, n_links) an upper bound of each link's largest x over each cell
-        and each link's least x at the cell's centre, metres."""
+        """(top, low, floor): (n, n_links) an upper bound of each link's largest x over
+        each cell, each link's least x at the cell's centre, and a lower bound of that
+        least x over the cell, metres."""
         c = np.ascontiguousarray(np.radians(centres_deg), dtype=np.float64)
         h = np.ascontiguousarray(np.radians(halves_deg), dtype=np.float64)
         link, va, vb, r0, norms = self.pieces
@@ -158,7 +163,7 @@ class SpeedModel:
             hj = subs_h[rows, j] / SPLIT_PARTS
             subs_c[rows, j] = subs_c[rows, j] - subs_h[rows, j] + (2 * part + 1) * hj
             subs_h[rows, j] = hj
-        top, _ = self.reach(subs_c, subs_h)
+        top, _, _ = self.reach(subs_c, subs_h)
         turn = self.least_turn_deg(top).reshape(n, len(grid)).min(axis=1)
         return np.minimum(self.omega(turn), self.vmax)
 
@@ -217,11 +222,15 @@ class SpeedModel:
         out[...] = speed_b[bi]
         return out.reshape(-1)
 
-    def blind(self, centres_deg) -> np.ndarray:
-        """(n, n_links) bool: the link has points in the blind zone at the pose (behind the
-        axis, or nearer it than the protected radius)."""
+    def blind(self, centres_deg, halves_deg=None) -> np.ndarray:
+        """(n, n_links) bool: the link has points in the blind zone (behind the axis, or
+        nearer it than the protected radius) at the pose, or with halves_deg, may have
+        them at some pose of the cell."""
         c = np.asarray(centres_deg, dtype=np.float64)
-        _, low = self.reach(c, np.zeros_like(c))
+        h = np.zeros_like(c) if halves_deg is None else np.asarray(halves_deg, dtype=np.float64)
+        _, low, floor = self.reach(c, h)
+        if halves_deg is not None:
+            low = floor
         g = self.geometry
         r = low - g.axis_x_m
         return (r <= 0) | (np.hypot(r, g.w_near_m[None, :]) < g.rmin_m)
@@ -237,6 +246,7 @@ def permitted_speeds(machine, geometry, centres_deg, halves_deg, shape=None) -> 
     return model.permitted(centres_deg, halves_deg)
 
 
-def blind_links(machine, geometry, centres_deg) -> np.ndarray:
-    """(n, n_links) bool: the link enters the blind zone at the pose."""
-    return SpeedModel(machine, geometry).blind(centres_deg)
+def blind_links(machine, geometry, centres_deg, halves_deg=None) -> np.ndarray:
+    """(n, n_links) bool: the link enters the blind zone at the pose (or may, somewhere
+    in the cell of halves_deg)."""
+    return SpeedModel(machine, geometry).blind(centres_deg, halves_deg)

@@ -177,3 +177,36 @@ def test_the_blind_zone_is_the_definition_at_the_poses():
         np.logical_or.at(want, link, blind)
         # the sampled body can only miss blind points, never invent them
         assert (got[k] | ~want).all()
+
+
+def test_a_link_that_enters_the_blind_zone_somewhere_in_a_cell_is_named_for_the_cell(tmp_path):
+    """With the cells' half-widths the blind zone is a bound over each cell: every pose
+    sampled inside a cell where a link is in the blind zone (by the definition, on the
+    sampled body) is a cell the build names that link for. The machine: a small arm whose
+    stick enters the protected radius at poses inside cells whose centres keep it out."""
+    import dataclasses
+    from pathlib import Path
+
+    from fieldc.build.cells import make_grid
+    from fieldc.machine.check import load_machine
+
+    text = (Path(__file__).parents[1] / "mounts" / "tiny_slewing.yaml").read_text()
+    text = text.replace("offset: -1.2", "offset: -1.5").split("mounts:")[0]
+    (tmp_path / "m.yaml").write_text(text)
+    whole = load_machine(tmp_path / "m.yaml")
+    m = dataclasses.replace(whole, scanner=whole.scanners[1], scanners=())
+    g = slew_geometry(m, m.scanner)
+    grid = make_grid(m.arm)
+    c, h = grid.centres_deg, grid.halves_deg
+    got = blind_links(m, g, c, h)
+    at_centres = blind_links(m, g, c)
+    assert (got | ~at_centres).all()  # a cell holds its centre
+    rng = np.random.default_rng(3)
+    for k in range(len(c)):
+        for q in c[k] + h[k] * rng.uniform(-1, 1, (40, len(c[k]))):
+            x, _, link = plane_points(m, q, n_line=40, n_circle=48)
+            r = x - g.axis_x_m
+            blind = (r <= 0) | (np.hypot(r, g.w_near_m[link]) < g.rmin_m)
+            want = np.zeros(len(m.arm.joints), dtype=bool)
+            np.logical_or.at(want, link, blind)
+            assert (got[k] | ~want).all(), f"cell {k}: a pose inside it has a blind link"
