@@ -56,3 +56,16 @@ def make_grid(arm: Arm) -> Grid:
     centres = np.stack([m.ravel() for m in mesh_c], axis=1)
     halves = np.stack([m.ravel() for m in mesh_h], axis=1)
     return Grid(tuple(len(c) for c in per_joint_c), centres, halves)
+
+
+def proved_halves(machine, halves_deg: np.ndarray) -> np.ndarray:
+    """The cells as the fields are proved for them: each joint's half-width widened by its
+    max_speed times the switching latency (with slew, latency + slew.window: the
+    controller keeps a cell's field and speed that long, the arm may move meanwhile)."""
+    during = machine.switching.latency_s + (
+        machine.slew.window_s if machine.slew is not None else 0.0
+    )
+    if during <= 0:
+        return halves_deg
+    widen = np.array([(j.max_speed_deg_s or 0.0) * during for j in machine.arm.joints])
+    return halves_deg + widen[None, :]

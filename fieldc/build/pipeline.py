@@ -158,16 +158,13 @@ def envelope(state: State, progress: Progress) -> State:
 
 
 def refine(state: State, progress: Progress) -> State:
+    from fieldc.build.cells import proved_halves
     from fieldc.build.refine import refine as run
 
     m = state.machine
-    halves = state.grid.halves_deg
     # the fields switch within latency; with slew the controller keeps a cell's speed for
     # the window as well: the arm may be that far outside the cell meanwhile
-    during = m.switching.latency_s + (m.slew.window_s if m.slew is not None else 0.0)
-    if during > 0:
-        widen = np.array([(j.max_speed_deg_s or 0.0) * during for j in m.arm.joints])
-        halves = halves + widen[None, :]
+    halves = proved_halves(m, state.grid.halves_deg)
     with progress.stage("refine") as advance:
         refined = run(
             state.kernel,
@@ -227,6 +224,7 @@ def speeds(state: State, progress: Progress) -> State:
     m = state.machine
     if m.slew is None:
         return state
+    from fieldc.build.cells import proved_halves
     from fieldc.build.slewing import blind_links, blind_zone, speed_table
 
     geo = state.slew_geometry
@@ -235,9 +233,7 @@ def speeds(state: State, progress: Progress) -> State:
             m, geo, state.grid.centres_deg, state.grid.halves_deg, state.grid.counts
         )
         # anywhere in the cell, as widened for the fields (verify samples the cells)
-        during = m.switching.latency_s + m.slew.window_s
-        widen = np.array([(j.max_speed_deg_s or 0.0) * during for j in m.arm.joints])
-        blind = blind_links(m, geo, state.grid.centres_deg, state.grid.halves_deg + widen)
+        blind = blind_links(m, geo, state.grid.centres_deg, proved_halves(m, state.grid.halves_deg))
         advance(1)
     links, warning = blind_zone(
         m, blind, state.grid.centres_deg, float(geo.rmin_m), lambda p: describe_pose(m, p)

@@ -35,6 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fieldc.build import pipeline as build
+from fieldc.build.cells import proved_halves
 from fieldc.build.fields import to_distances_mm
 from fieldc.build.refine import fov_error
 from fieldc.errors import CoverageError, InputError
@@ -98,18 +99,6 @@ def input_reason(exc: InputError) -> str:
     return INPUT
 
 
-def widened_halves(machine, halves_deg: np.ndarray) -> np.ndarray:
-    """The cells as the refine stage proves them: widened by max_speed * latency (with
-    slew, latency + slew.window)."""
-    during = machine.switching.latency_s + (
-        machine.slew.window_s if machine.slew is not None else 0.0
-    )
-    if during <= 0:
-        return halves_deg
-    widen = np.array([(j.max_speed_deg_s or 0.0) * during for j in machine.arm.joints])
-    return halves_deg + widen[None, :]
-
-
 def decide(state: build.State, whole=None) -> Feasibility:
     """state: after the build's grid and geometry stages. The message is located as
     `fieldc build` locates it (file:line:col of the key it names). whole: the machine
@@ -152,7 +141,7 @@ def _decide(state: build.State) -> Feasibility:
         err = fov_error(centres[out], status[out], pose, f"{m.source_path}: ")
         return Feasibility(classify(err), str(err), pose(centres[out[0]]), near_m, flagged)
 
-    halves = widened_halves(m, state.grid.halves_deg)
+    halves = proved_halves(m, state.grid.halves_deg)
     # lower = +inf: no cell is rejected for its size, and every piece whose capsule stays
     # in view skips the hull (its status cannot change by it); the capsule's larger bound
     # is still a bound
