@@ -403,14 +403,16 @@ def crossing_arcs(hx, hy, nh, rz, axis_x, e2, rmin2, u2lo, u2hi, px_, py_, ox, o
     gap: how far the hull may stand beyond them (its triangles' gaps to their curves).
 
     A protected point p = k + z (k in the polygon K, |z| <= rz) lies beyond the link's
-    blind radius rb; its crossing points run at its height from f_lo(r_p) to f_hi(r_p).
-    On K's row through k, from its left boundary point L to its right one R, both maps
-    are non-decreasing and r_L - rz <= r_p <= r_R + rz: the crossing points lie between
-    f_lo of the row's left end, K shifted by -rz and clipped to r >= rb, and f_hi of its
-    right end, K shifted by +rz, at k's height, within rz of p's. So the images of K's
-    edges shifted by -rz under f_lo and by +rz under f_hi, clipped to r >= rb (the clip
-    chord's image is its ends'), hold both ends of every row, and their hull dilated by
-    rz (+ 1e-9 m for rounding) holds every crossing point."""
+    blind radius rb (> 0: the plane lies beyond every link), so r_k >= rb - rz; its
+    crossing points run at its height from f_lo(r_p) to f_hi(r_p). On K's row through k,
+    from its left boundary point L to its right one R, both maps are non-decreasing and
+    r_L - rz <= r_p <= r_R + rz: the crossing points lie between f_lo(r_L - rz) and
+    f_hi(r_R + rz), at k's height, within rz of p's. f_lo is constant up to its kink,
+    which is at least rb, so f_lo(r_L - rz) is its value at the row's left end clipped to
+    rb - rz. So the images of K's edges clipped to r >= rb - rz, shifted by -rz under
+    f_lo and by +rz under f_hi (the clip chord's image is its ends'), hold both ends of
+    every row that may hold a protected point, and their hull dilated by rz (+ 1e-9 m for
+    rounding) holds every crossing point."""
     rb = math.sqrt(max(rmin2 - u2hi, 0.0))
     rmax = -np.inf
     for k in range(nh):
@@ -429,13 +431,17 @@ def crossing_arcs(hx, hy, nh, rz, axis_x, e2, rmin2, u2lo, u2hi, px_, py_, ox, o
         for side in range(2):
             u2 = u2lo if side == 0 else u2hi
             ra = hx[k] - axis_x + (-rz if side == 0 else rz)
-            # the part with r >= rb (and r > 0)
+            # the part of K with r >= rb - rz (whose dilation may reach past rb), shifted:
+            # the far map's beyond rb; the near map's beyond rb - 2 rz, where f_lo is
+            # still its clamp's constant (rb <= its kink), so a row whose shifted left end
+            # is blind while its right one is not still has its near end, f_lo(rb)
+            cut = rb if side == 1 else rb - 2.0 * rz
             t0, t1 = 0.0, 1.0
             if dr == 0.0:
-                if ra < rb or ra <= 0.0:
+                if ra < cut:
                     continue
             else:
-                tb_ = (rb - ra) / dr
+                tb_ = (cut - ra) / dr
                 if dr > 0.0:
                     t0 = max(t0, tb_)
                 else:
