@@ -14,17 +14,18 @@ they reach on each beam against the field, and whether they leave the field of v
   heights' segments end more than STEP_UNITS beams apart, at heights between them
   (_pose_segments). Every segment is made of crossing points, so anything found outside
   the field is a counterexample.
-- Over a box of poses (proof): every piece is enlarged by its motion bound (a tapered
-  capsule inside the capsule of the larger radius), and the link's body lies in the
-  horizontal hull of those capsules: a point of the body at any pose of the box lies
-  between two boundary points at its height, each within its piece's enlarged capsule.
+- Over a box of poses (proof): every piece is held by capsules of up to N_KINDS kinds
+  (fieldc.verify.slewcheck: its enlarged capsule, its first-order hull, its interval
+  rectangles), each kind holding its body at every pose of the box alone, and the link's
+  body lies in the horizontal hull of them: a point of the body at any pose of the box
+  lies between two boundary points at its height, each within every kind of its piece.
   A strip [y0, y1] of the hull crosses inside the rectangle [s_lo(x1), s_hi(x2)] x
-  [y0, y1], x1 and x2 the hull's smallest and largest x in the strip (exact for
-  capsules). A rectangle without the scanner lies in the star-shaped region when its
-  four edges do (the ray from the scanner through an inside point leaves it farther out,
-  in the same beam); a strip that does not fit is halved down to MIN_STRIP_M. Every
-  rectangle point lies within the strip's height of a crossing point, so a rectangle
-  overshoots by at most that.
+  [y0, y1], x1 and x2 the hull's smallest and largest x in the strip (per piece the
+  tightest of its kinds; exact for each capsule). A rectangle without the scanner lies
+  in the star-shaped region when its four edges do (the ray from the scanner through an
+  inside point leaves it farther out, in the same beam); a strip that does not fit is
+  halved down to MIN_STRIP_M. Every rectangle point lies within the strip's height of a
+  crossing point, so a rectangle overshoots by at most that.
 """
 
 from __future__ import annotations
@@ -42,10 +43,11 @@ STEP_UNITS = 1.0  # beams between neighbouring heights' segment ends, at most (r
 MIN_DY_M = 1e-4  # heights are refined down to this far apart
 EXTRA_ROWS = 1024  # crossing segments a link may add by refinement, per pose
 STRIP_M = 0.25  # the proof's first strips (metres of height), halved where needed
-MIN_STRIP_M = 0.0005  # strips are halved down to this
+MIN_STRIP_M = 1e-5  # strips are halved down to this (a rectangle overshoots by its height)
 EPS_M = 1e-9  # what a crossing may reach beyond its field (as fieldc.verify.proof)
 INSIDE = 1.0e9  # fov overshoot when the scanner lies inside a crossing rectangle
 _TOL = 1e-12
+N_KINDS = 4  # enclosures of one piece over a box, at most
 
 
 @nb.njit(cache=True, inline="always")
@@ -269,10 +271,14 @@ def _rect_excess(req, x0, x1, y0, y1, scan, caps_f, error_m, fields_m, f, rect, 
 
 @nb.njit(cache=True)
 def _link_fits(
-    seg, rad, p0, p1, slew, a, b, scan, error_m, fields_m, f, strip, min_strip, req, rect, zero
-) -> tuple:
-    """Does link m's hull of enlarged pieces seg[p0:p1] (radii rad) cross inside field f?
-    (fits, worst excess of the rectangles it ended with)."""
+    seg, rad, piece, kind, p0, p1, slew, a, b, scan, error_m, fields_m, f, strip, min_strip,
+    req, rect, zero,
+) -> tuple:  # fmt: skip
+    """Does link m's hull of enlarged pieces cross inside field f? seg[p0:p1] (radii rad)
+    are capsules, piece by piece (piece: which, kind: which of up to N_KINDS enclosures of
+    it the capsule belongs to); every kind's capsules hold the piece's whole body, so at a
+    strip the piece reaches no farther than the least of its kinds' reaches. (fits, worst
+    excess of the rectangles it ended with)."""
     ylo, yhi = np.inf, -np.inf
     for s in range(p0, p1):
         ylo = min(ylo, min(seg[s, 1], seg[s, 3]) - rad[s])
@@ -288,18 +294,37 @@ def _link_fits(
         top += 1
     caps_f = fields_m[f] - error_m
     worst = -np.inf
+    k_hi = np.empty(N_KINDS)
+    k_lo = np.empty(N_KINDS)
     while top > 0:
         top -= 1
         y0, y1 = st0[top], st1[top]
         hi = -np.inf
         lo = np.inf
-        for s in range(p0, p1):
-            ax, ay, bx, by, r = seg[s, 0], seg[s, 1], seg[s, 2], seg[s, 3], rad[s]
-            xh = _strip_xmax(ax, ay, bx, by, r, y0, y1)
-            if xh == -np.inf:
+        s = p0
+        while s < p1:
+            pid = piece[s]
+            k_hi[:] = -np.inf
+            k_lo[:] = np.inf
+            used = 0
+            while s < p1 and piece[s] == pid:
+                ax, ay, bx, by, r = seg[s, 0], seg[s, 1], seg[s, 2], seg[s, 3], rad[s]
+                k = kind[s]
+                used |= 1 << k
+                xh = _strip_xmax(ax, ay, bx, by, r, y0, y1)
+                if xh != -np.inf:
+                    k_hi[k] = max(k_hi[k], xh)
+                    k_lo[k] = min(k_lo[k], -_strip_xmax(-ax, ay, -bx, by, r, y0, y1))
+                s += 1
+            ph, pl = np.inf, -np.inf
+            for k in range(N_KINDS):
+                if used & (1 << k):
+                    ph = min(ph, k_hi[k])
+                    pl = max(pl, k_lo[k])
+            if ph == -np.inf or pl > ph:
                 continue
-            hi = max(hi, xh)
-            lo = min(lo, -_strip_xmax(-ax, ay, -bx, by, r, y0, y1))
+            hi = max(hi, ph)
+            lo = min(lo, pl)
         if hi == -np.inf:
             continue
         x0, x1 = _crossing(lo, hi, slew, a, b)
@@ -323,6 +348,8 @@ def _link_fits(
 def _boxes_fit(
     seg,
     rad,
+    piece,
+    kind,
     first,
     todo,
     slew,
@@ -335,9 +362,10 @@ def _boxes_fit(
     min_strip,
     n_chunks,
 ):
-    """Per row (a box of poses): seg (n, S, 4) pieces at its centre, rad (n, S) enlarged
-    radii; todo (n, J) links to check -> fits (n, J) (True where not checked), excess
-    (n, J)."""
+    """Per row (a box of poses): seg (n, C, 4) capsules enclosing the pieces over it, rad
+    (n, C) their radii, piece and kind (C,) as _link_fits takes them, first (J + 1,) link
+    m's capsules first[m]:first[m + 1]; todo (n, J) links to check -> fits (n, J) (True
+    where not checked), excess (n, J)."""
     n, n_joints = todo.shape
     a_of, b_of = link_geo
     fits = np.ones((n, n_joints), dtype=np.bool_)
@@ -354,6 +382,8 @@ def _boxes_fit(
                 ok, ex = _link_fits(
                     seg[q],
                     rad[q],
+                    piece,
+                    kind,
                     first[m],
                     first[m + 1],
                     slew,

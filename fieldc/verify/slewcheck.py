@@ -6,10 +6,11 @@ fieldc.verify.crossing):
 - falsification: random continuous poses (each with the lookup's field) and every cell
   corner (with the field of every cell having it), exact crossing segments at sampled
   heights; anything outside the field or the field of view is a counterexample;
-- proof: every cell's box, widened by each joint's max_speed * (latency + window), its
-  links enclosed as in fieldc.verify.crossing; a cell that does not fit is examined at
-  its centre (a counterexample there fails the build) and otherwise halved, as the /1
-  proof does, down to MAX_DEPTH halvings and MAX_SUB_CELLS sub-cells in all.
+- proof: every cell's box, widened by each joint's max_speed * (latency + window), each
+  piece enclosed three ways (_enlarged) and its link checked as in
+  fieldc.verify.crossing; a cell that does not fit is examined at its centre (a
+  counterexample there fails the build) and otherwise halved, as the /1 proof does,
+  down to MAX_DEPTH halvings and MAX_SUB_CELLS sub-cells in all.
 
 The speed table (fieldc.verify.slewgeo): a cell's speed omega is valid when omega T +
 omega^2 / (2 dec) <= D, D the smallest slew angle between detection and contact over the
@@ -18,8 +19,9 @@ cell widened by max_speed * (latency + window + T + omega / dec):
 - falsification: D at the widened box's centre and corners, and at every random pose
   for its own cell; a table speed above what such a pose permits is a failure (a speed
   that lets an obstacle seen at the plane meet the body);
-- proof: a lower bound of D over the widened box from the motion bound (each piece's
-  largest x moves by at most its ends' bound), the box halved where it does not suffice.
+- proof: a lower bound of D over the widened box from each piece end's largest x over
+  it (box_end_x: the least of the motion bound, first order and intervals), the box
+  halved where it does not suffice.
 """
 
 from __future__ import annotations
@@ -42,12 +44,14 @@ from fieldc.verify.exact import _chunks, _scan_args
 from fieldc.verify.falsify import corner_pairs, grid_poses, random_poses
 from fieldc.verify.setup import Setup
 from fieldc.verify.slewgeo import SlewGeo, d_min_deg, omega_of, speed_widen_s
+from fieldc.verify.zonotope import first_order_hulls, remainder_m
 
 MAX_DEPTH = 40
 MAX_SUB_CELLS = 400_000
 SPEED_DEPTH = 24
 SPEED_SUB_BOXES = 400_000
 BATCH = 50_000
+FIT_ROWS = 8_192  # boxes whose capsules are built at once
 SHOWN = 20
 SPEED_EPS = 1e-9  # deg/s (relative and absolute) a table speed may exceed a bound by
 
@@ -234,18 +238,123 @@ def falsify_coverage(ss: SlewScanner, samples: int, rng: np.random.Generator) ->
 
 
 def _enlarged(s: Setup, c: np.ndarray, h: np.ndarray):
-    """Pieces at the box centres c (n, S, 4) and their radii enlarged by the motion bound
-    over the boxes of half-widths h (n, S); and the bounds at the piece ends (n, 2S), the
-    ends (n, 2S, 2) and the joints (n, J + 1, 2) at the centres."""
-    seg = s.segments_m(c)
+    """Capsules enclosing every piece over boxes (centres c, half-widths h deg), three
+    kinds per piece, each holding the piece's body at every pose of the box alone:
+
+    0. the piece at the centre, its radius enlarged by its ends' motion bound;
+    1. first order: the edges of conv(Z(a) u Z(b)) (fieldc.verify.zonotope), radius
+       r + max(e(a), e(b));
+    2. intervals: each end's x and y range over the box (each term of the chain at its
+       extreme over its absolute angle's interval), the piece inside conv(A u B) of the
+       two ends' rectangles (at every pose it is the segment between a point of A and one
+       of B), radius r: the edges of A and B and the four segments joining their
+       corresponding corners hold that hull's boundary (it is the union of the
+       rectangles (1 - t) A + t B).
+
+    Returns seg (n, C, 4), rad (n, C), piece (C,), kind (C,) and first (J + 1,): capsules
+    come link by link, piece by piece."""
+    pc = s.pieces
+    seg_c = s.segments_m(c)
     joints = s.chain.frames(c)[0]
-    ends = np.concatenate([seg[..., :2], seg[..., 2:]], axis=1)
-    ends_link = np.concatenate([s.pieces.link, s.pieces.link])
-    delta = motion_bound_m(ends, joints, ends_link, np.radians(h))
-    n_pieces = seg.shape[1]
+    hr = np.radians(h)
+    n, n_pieces = seg_c.shape[0], seg_c.shape[1]
+    ends = np.concatenate([seg_c[..., :2], seg_c[..., 2:]], axis=1)
+    ends_link = np.concatenate([pc.link, pc.link])
+    delta = motion_bound_m(ends, joints, ends_link, hr)
     grow = np.maximum(delta[:, :n_pieces], delta[:, n_pieces:])
-    rad = s.pieces.radius_m[None, :] + grow * (1.0 + 1e-12) + 1e-12
-    return np.ascontiguousarray(seg), np.ascontiguousarray(rad), delta, ends, joints
+    lo_a, hi_a = _end_ranges(s, c, h, pc.va_m)
+    lo_b, hi_b = _end_ranges(s, c, h, pc.vb_m)
+    segs, rads, piece, kind, link = [], [], [], [], []
+    for p in range(n_pieces):
+        m = int(pc.link[p])
+        r = float(pc.radius_m[p])
+        segs.append(seg_c[:, p, None, :])
+        rads.append((r + grow[:, p] * (1.0 + 1e-12) + 1e-12)[:, None])
+        a, b = seg_c[:, p, :2], seg_c[:, p, 2:]
+        hull, count = first_order_hulls(
+            np.ascontiguousarray(np.stack([a, b], axis=1)), joints, m + 1, hr
+        )
+        k = np.arange(hull.shape[1] - 1)
+        nxt = np.where(k[None, :] + 1 < count[:, None], k[None, :] + 1, 0)
+        segs.append(
+            np.concatenate([hull[:, :-1], np.take_along_axis(hull, nxt[..., None], 1)], axis=2)
+        )
+        e = np.maximum(
+            remainder_m(s.chain.lengths_m, m, float(np.hypot(*pc.va_m[p])), hr),
+            remainder_m(s.chain.lengths_m, m, float(np.hypot(*pc.vb_m[p])), hr),
+        )
+        rads.append(np.repeat(((r + e) * (1.0 + 1e-12) + 1e-12)[:, None], len(k), axis=1))
+        segs.append(_box_hull_edges(lo_a[:, p], hi_a[:, p], lo_b[:, p], hi_b[:, p]))
+        rads.append(np.full((n, 12), r * (1.0 + 1e-12) + 1e-9))
+        piece += [p] * (1 + len(k) + 12)
+        kind += [0] + [1] * len(k) + [2] * 12
+        link += [m] * (1 + len(k) + 12)
+    return (
+        np.ascontiguousarray(np.concatenate(segs, axis=1)),
+        np.ascontiguousarray(np.concatenate(rads, axis=1)),
+        np.array(piece, dtype=np.int64),
+        np.array(kind, dtype=np.int64),
+        link_first(np.array(link, dtype=np.int64), s.chain.n_joints),
+    )
+
+
+def _end_ranges(s: Setup, c: np.ndarray, h: np.ndarray, v: np.ndarray):
+    """Each body point's (link frame v (S, 2), on its piece's link) x and y range over
+    the boxes: lo, hi (n, S, 2), widened outward by a rounding guard."""
+    pc = s.pieces
+    lengths = s.chain.lengths_m
+    phi_c = np.cumsum(np.radians(c), axis=1)
+    phi_h = np.cumsum(np.radians(h), axis=1)
+    p_lo, p_hi = phi_c - phi_h, phi_c + phi_h
+    half = 0.5 * math.pi
+    ranges = []
+    for shift in (0.0, half):  # cos for x; sin(t) = cos(t - pi/2) for y
+        top = np.cumsum(lengths[None, :] * _cos_max(p_lo - shift, p_hi - shift), axis=1)
+        bot = -np.cumsum(
+            lengths[None, :] * _cos_max(p_lo - shift + math.pi, p_hi - shift + math.pi), axis=1
+        )
+        ranges.append((top, bot))
+    norm, arg = np.hypot(v[:, 0], v[:, 1]), np.arctan2(v[:, 1], v[:, 0])
+    lo = np.empty((len(c), len(v), 2))
+    hi = np.empty((len(c), len(v), 2))
+    for p in range(len(v)):
+        m = int(pc.link[p])
+        for axis, shift in enumerate((0.0, half)):
+            top, bot = ranges[axis]
+            before_hi = top[:, m - 1] if m else 0.0
+            before_lo = bot[:, m - 1] if m else 0.0
+            lo_t, hi_t = p_lo[:, m] + arg[p] - shift, p_hi[:, m] + arg[p] - shift
+            hi[:, p, axis] = s.chain.base_m[axis] + before_hi + norm[p] * _cos_max(lo_t, hi_t)
+            lo[:, p, axis] = (
+                s.chain.base_m[axis]
+                + before_lo
+                - norm[p] * _cos_max(lo_t + math.pi, hi_t + math.pi)
+            )
+    guard_lo = 1e-12 * (1.0 + np.abs(lo))
+    guard_hi = 1e-12 * (1.0 + np.abs(hi))
+    return lo - guard_lo, hi + guard_hi
+
+
+def _box_hull_edges(lo_a, hi_a, lo_b, hi_b) -> np.ndarray:
+    """(n, 12, 4): the edges of rectangles A = [lo_a, hi_a] and B and the four segments
+    joining their corresponding corners."""
+
+    def corners(lo, hi):
+        return [
+            np.stack([lo[:, 0], lo[:, 1]], axis=1),
+            np.stack([hi[:, 0], lo[:, 1]], axis=1),
+            np.stack([hi[:, 0], hi[:, 1]], axis=1),
+            np.stack([lo[:, 0], hi[:, 1]], axis=1),
+        ]
+
+    ca, cb = corners(lo_a, hi_a), corners(lo_b, hi_b)
+    out = []
+    for cs in (ca, cb):
+        for i in range(4):
+            out.append(np.concatenate([cs[i], cs[(i + 1) % 4]], axis=1))
+    for i in range(4):
+        out.append(np.concatenate([ca[i], cb[i]], axis=1))
+    return np.stack(out, axis=1)
 
 
 def _split_joint(s: Setup, h, ends, joints, failing_link):
@@ -287,7 +396,6 @@ def prove_coverage(
             field = np.concatenate([field, np.full(len(field), build.fallback)])
             cell_id = np.concatenate([cell_id, cell_id])
     n_joints = s.chain.n_joints
-    first = link_first(s.pieces.link, n_joints)
     scan = _scan_args(s.beams)
     fields_m = np.ascontiguousarray(s.fields_m, dtype=np.float64)
     c, h = s.cell_boxes(cell_id)
@@ -299,16 +407,11 @@ def prove_coverage(
     undecided: list[dict] = []
     refuted: set[int] = set()
     fit_args = (_slew(ss.geo), (ss.geo.a, ss.geo.b), scan, float(s.error_m), fields_m)
-    lok = _top_level(ss, c, h, f, cid, first, fit_args)
+    lok = _top_level(ss, c, h, f, cid, fit_args)
     top = True
     while len(f):
-        seg, rad, _, ends, joints = _enlarged(s, c, h)
         if not top:
-            fits, _ = _boxes_fit(
-                seg, rad, first, ~lok, *fit_args, np.ascontiguousarray(f, dtype=np.int64),
-                STRIP_M, MIN_STRIP_M, _chunks(len(f)),
-            )  # fmt: skip
-            lok = lok | fits
+            lok = lok | _fits(s, c, h, ~lok, f, fit_args)
         top = False
         fine: np.ndarray = np.asarray(lok.all(axis=1))
         counts["proved_sub"] += int(fine[depth > 0].sum())
@@ -316,7 +419,9 @@ def prove_coverage(
         if not len(rest):
             break
         c, h, f, cid, depth, lok = c[rest], h[rest], f[rest], cid[rest], depth[rest], lok[rest]
-        ends, joints = ends[rest], joints[rest]
+        seg_c = s.segments_m(c)
+        ends = np.concatenate([seg_c[..., :2], seg_c[..., 2:]], axis=1)
+        joints = s.chain.frames(c)[0]
         excess, beam, over = crossing_excess(ss, c, f)
         bad = (excess > EPS_M) | (over > 1e-9)
         for k in np.flatnonzero(bad):
@@ -378,7 +483,7 @@ def prove_coverage(
     }
 
 
-def _top_level(ss: SlewScanner, c, h, f, cid, first, fit_args) -> np.ndarray:
+def _top_level(ss: SlewScanner, c, h, f, cid, fit_args) -> np.ndarray:
     """Which links fit over the lookup cells: (n, J) bool. Link m's swept body depends
     only on joints 0..m, so it is checked once per distinct (cells of joints 0..m, field)."""
     s = ss.setup
@@ -390,15 +495,25 @@ def _top_level(ss: SlewScanner, c, h, f, cid, first, fit_args) -> np.ndarray:
         _, rep, inverse = np.unique(
             (cid // stride) * n_keys + f, return_index=True, return_inverse=True
         )
-        seg, rad, *_ = _enlarged(s, c[rep], h[rep])
         todo = np.zeros((len(rep), n_joints), dtype=bool)
         todo[:, m] = True
-        fits, _ = _boxes_fit(  # type: ignore[call-arg]
-            seg, rad, first, todo, *fit_args, np.ascontiguousarray(f[rep], dtype=np.int64),
-            STRIP_M, MIN_STRIP_M, _chunks(len(rep)),
-        )  # fmt: skip
-        ok[:, m] = fits[inverse.ravel(), m]
+        ok[:, m] = _fits(s, c[rep], h[rep], todo, f[rep], fit_args)[inverse.ravel(), m]
     return ok
+
+
+def _fits(s: Setup, c, h, todo, f, fit_args) -> np.ndarray:
+    """Which of the links todo (n, J) fit over the boxes (centres c, half-widths h) in
+    fields f (n,): (n, J) bool, True where not checked. Taken FIT_ROWS boxes at a time
+    (a box's capsules take a few kB)."""
+    out = np.ones(todo.shape, dtype=bool)
+    for a in range(0, len(f), FIT_ROWS):
+        b = min(len(f), a + FIT_ROWS)
+        seg, rad, piece, kind, first = _enlarged(s, c[a:b], h[a:b])
+        out[a:b], _ = _boxes_fit(  # type: ignore[call-arg]
+            seg, rad, piece, kind, first, np.ascontiguousarray(todo[a:b]), *fit_args,
+            np.ascontiguousarray(f[a:b], dtype=np.int64), STRIP_M, MIN_STRIP_M, _chunks(b - a),
+        )  # fmt: skip
+    return out
 
 
 # ---- the speed table -----------------------------------------------------------------------
@@ -547,16 +662,48 @@ def _spread(x: np.ndarray) -> dict | None:
 
 def _box_d_lower(ss: SlewScanner, c: np.ndarray, h: np.ndarray) -> np.ndarray:
     """A lower bound of D over boxes (centres c, half-widths h): each link's largest x
-    over the box is at most the largest of its piece ends' x at the centre plus their
-    motion bound, plus the piece's radius."""
-    s = ss.setup
-    seg = s.segments_m(c)
+    over the box is at most the largest of its piece ends' bounds (box_end_x), plus the
+    piece's radius (x is affine along a piece at every pose)."""
+    seg = ss.setup.segments_m(c)
+    return d_of_r(ss, link_reach_r(ss, seg, box_end_x(ss.setup, c, h, seg)))
+
+
+def box_end_x(s: Setup, c: np.ndarray, h: np.ndarray, seg: np.ndarray) -> np.ndarray:
+    """An upper bound of every piece end's x over boxes (centres c, half-widths h deg;
+    seg: the pieces at c): (n, 2S), the smallest of three bounds, each sound alone:
+
+    - the motion bound: x(c) + delta (fieldc.verify.arm.motion_bound_m);
+    - first order: x(q) - x(c) is at most sum_{j <= m} h_j |y(c) - J_j,y(c)|, the x extent
+      of the end's zonotope (fieldc.verify.zonotope: generators i (p - J_j)), plus the
+      remainder e(v) (v the end's place on its link m);
+    - intervals: x = base x + sum_{k < m} l_k cos(phi_k) + |v| cos(phi_m + arg v), each
+      term at its largest over its absolute angle's interval.
+    """
+    pc = s.pieces
     joints = s.chain.frames(c)[0]
+    hr = np.radians(h)
     ends = np.concatenate([seg[..., :2], seg[..., 2:]], axis=1)
-    ends_link = np.concatenate([s.pieces.link, s.pieces.link])
-    delta = motion_bound_m(ends, joints, ends_link, np.radians(h))
-    end_x = ends[..., 0] + delta * (1.0 + 1e-12) + 1e-12
-    return d_of_r(ss, link_reach_r(ss, seg, end_x))
+    ends_link = np.concatenate([pc.link, pc.link])
+    by_motion = ends[..., 0] + motion_bound_m(ends, joints, ends_link, hr)
+    first = np.empty_like(by_motion)
+    v_norm = np.hypot(*np.concatenate([pc.va_m, pc.vb_m]).T)
+    lengths = s.chain.lengths_m
+    for k, m in enumerate(ends_link):
+        lever = np.abs(ends[:, k, 1, None] - joints[:, : m + 1, 1])  # (n, m + 1)
+        e = remainder_m(lengths, int(m), float(v_norm[k]), hr)
+        first[:, k] = ends[:, k, 0] + (lever * hr[:, : m + 1]).sum(axis=1) + e
+    by_interval = np.concatenate(
+        [_end_ranges(s, c, h, pc.va_m)[1][..., 0], _end_ranges(s, c, h, pc.vb_m)[1][..., 0]], axis=1
+    )
+    best = np.minimum(np.minimum(by_motion, first), by_interval)
+    return best + 1e-12 * (1.0 + np.abs(best))
+
+
+def _cos_max(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """max cos over [lo, hi] (radians, lo <= hi)."""
+    k = np.ceil(lo / (2.0 * math.pi))
+    top = k * (2.0 * math.pi) <= hi
+    return np.where(top, 1.0, np.maximum(np.cos(lo), np.cos(hi)))
 
 
 def _speed_split(ss: SlewScanner, cells: np.ndarray) -> tuple[int, list[int]]:
