@@ -199,3 +199,74 @@ def test_the_slewing_self_check_refuses_the_builds_fields_shortened(built):
         assert check_crossings(*args, mm, str) > 0
         with pytest.raises(CoverageError, match=f"scanner '{scanner.name}'"):
             check_crossings(*args, (mm * 0.95).astype(np.int64), str, scanner.name)
+
+
+MIRRORED = f"""name: mirrored
+{JOINTS}scanners:
+  - {{name: left, {FRONT[1:]}, offset: 1.0}}
+  - {{name: right, {FRONT[1:]}, offset: -1.0}}
+{SLEW}"""
+
+
+def test_a_mirrored_scanner_reuses_its_twin_and_writes_the_same_bytes(tmp_path, monkeypatch):
+    """The right scanner of a symmetric arm is the left one's mirror: its stages are not
+    run again, and the folder is byte for byte the one built with every scanner's stages
+    run (the reuse switched off)."""
+    from fieldc.build import pipeline
+
+    calls = []
+    real = pipeline.SCANNER_STAGES[0]
+
+    def counted(state, progress):
+        calls.append(state.machine.scanner.name)
+        return real(state, progress)
+
+    monkeypatch.setattr(pipeline, "SCANNER_STAGES", (counted, *pipeline.SCANNER_STAGES[1:]))
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    reused = build_text(tmp_path / "a", "mirrored", MIRRORED)
+    assert calls == ["left"]
+    monkeypatch.setattr(pipeline, "_mirror_twin", lambda view, done: None)
+    full = build_text(tmp_path / "b", "mirrored", MIRRORED)
+    assert calls == ["left", "left", "right"]
+    names = sorted(p.name for p in reused.iterdir())
+    assert names == sorted(p.name for p in full.iterdir())
+    for name in names:
+        assert (reused / name).read_bytes() == (full / name).read_bytes(), name
+
+
+@pytest.mark.parametrize(
+    "change",
+    [
+        ("offset: -1.0}", "offset: -1.1}"),  # the plane farther from the axis
+        ("lateral: [-0.25, 0.25]", "lateral: [-0.25, 0.3]"),  # a link not symmetric
+        (  # the scanner mounted elsewhere
+            "name: right, model: LMS111, position: [-0.6, 0.9]",
+            "name: right, model: LMS111, position: [-0.6, 1.0]",
+        ),
+    ],
+)
+def test_a_scanner_that_is_not_a_mirror_is_built_on_its_own(tmp_path, change):
+    from fieldc.build import pipeline
+    from fieldc.machine.check import load_machine
+
+    text = MIRRORED.replace(*change)
+    assert text != MIRRORED
+    path = tmp_path / "m.yaml"
+    path.write_text(text)
+    m = load_machine(path)
+    left, right = (
+        pipeline.dataclasses.replace(m, scanner=s, scanners=()) for s in m.all_scanners()
+    )
+    done = [pipeline.State(machine_path="", method="fieldc", out_dir=None, machine=left,
+                           slew_geometry=pipeline._slew_geometry(left))]  # fmt: skip
+    assert pipeline._mirror_twin(right, done) is None
+    exact = MIRRORED
+    path.write_text(exact)
+    m = load_machine(path)
+    left, right = (
+        pipeline.dataclasses.replace(m, scanner=s, scanners=()) for s in m.all_scanners()
+    )
+    done = [pipeline.State(machine_path="", method="fieldc", out_dir=None, machine=left,
+                           slew_geometry=pipeline._slew_geometry(left))]  # fmt: skip
+    assert pipeline._mirror_twin(right, done) is done[0]

@@ -293,9 +293,17 @@ def scanners(state: State, progress: Progress) -> State:
     """/2: SCANNER_STAGES for each scanner, on the machine as that scanner alone sees it
     (dataclasses.replace(machine, scanner=s, scanners=())); their results in `scanners`."""
     m = state.machine
-    done = []
+    done: list[State] = []
     for k, scanner in enumerate(m.all_scanners()):
         view = dataclasses.replace(m, scanner=scanner, scanners=())
+        twin = _mirror_twin(view, done)
+        if twin is not None:  # the same numbers in, the same results out
+            label = f"scanner {scanner.name}: the mirror of {twin.machine.scanner.name}"
+            with progress.stage(label, 1.0) as advance:
+                geo = _slew_geometry(view)
+                done.append(dataclasses.replace(twin, machine=view, slew_geometry=geo))
+                advance(1.0)
+            continue
         sub = dataclasses.replace(state, machine=view, warnings=())
         for stage in SCANNER_STAGES:
             try:
@@ -310,6 +318,36 @@ def scanners(state: State, progress: Progress) -> State:
         named = sub.machine.scanner.name
         warnings += [f"scanner '{named}': {w}" if named else w for w in sub.warnings]
     return dataclasses.replace(state, scanners=tuple(done), warnings=tuple(warnings))
+
+
+def _slew_geometry(view: Machine):
+    from fieldc.build.slewing import slew_geometry
+
+    return slew_geometry(view, view.scanner)
+
+
+def _mirror_twin(view: Machine, done: list[State]) -> State | None:
+    """An earlier scanner's finished state whose stages computed from exactly the numbers
+    this scanner's would: the same scanner but for its name and offset, and the same
+    slewing geometry but for its side (the plane's distance from the axis, the protected
+    radius and every link's lateral interval, measured away from the axis towards the
+    plane; SCANNER_STAGES see the side through nothing else). A scanner on the other side
+    of a symmetric arm is one."""
+    if view.slew is None:
+        return None
+    mine = _slew_geometry(view)
+    bare = dataclasses.replace(view.scanner, name="", offset_m=0.0)
+    for sub in done:
+        theirs = sub.slew_geometry
+        if (
+            dataclasses.replace(sub.machine.scanner, name="", offset_m=0.0) == bare
+            and (theirs.axis_x_m, theirs.e_m, theirs.rmin_m)
+            == (mine.axis_x_m, mine.e_m, mine.rmin_m)
+            and np.array_equal(theirs.u_lo_m, mine.u_lo_m)
+            and np.array_equal(theirs.u_hi_m, mine.u_hi_m)
+        ):
+            return sub
+    return None
 
 
 def _for_scanner_input(exc: InputError, machine: Machine, k: int) -> InputError:
