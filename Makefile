@@ -18,8 +18,8 @@ test: $(BIN)/.installed browser
 	$(BIN)/python -m pytest -q
 
 lint: $(BIN)/.installed
-	$(BIN)/ruff check fieldc tests docsgen docs/hooks.py
-	$(BIN)/ruff format --check fieldc tests docsgen docs/hooks.py
+	$(BIN)/ruff check fieldc tests docsgen docs/hooks.py backend
+	$(BIN)/ruff format --check fieldc tests docsgen docs/hooks.py backend
 
 type: $(BIN)/.installed
 	$(BIN)/mypy

@@ -19,6 +19,7 @@ SECTIONS = {
     "paper": "5. fieldc build --method paper on the 1.1 M-cell paper-3link grid (subprocess)",
     "mounts": "6. fieldc mounts on machines/thor-mounts.yaml (24 candidates; 1 and 2 workers)",
     "urdf": "7. fieldc import urdf: a 5 MB description; the imported ZX200's build against thor's",
+    "first run": "8. the first run: pip install . into a new venv; build and verify thor twice",
 }
 
 
