@@ -8,8 +8,8 @@ contact. d_theta falls as r grows at any fixed u < e, so over a link's body at a
 least value is at the body's largest r and one of a few lateral positions
 (SpeedModel.least_turn_deg); a link with no protected point sets no limit. D(cell) is the
 least over the cell's poses and links: computed here from an upper bound of each link's
-largest x over the cell (the first-order hull of fieldc.kernel.sweep, remainder included),
-which gives a lower bound of D.
+largest x over the cell (_reach: the tighter of first order with its remainder and
+intervals, at each piece end), which gives a lower bound of D.
 
 Slewing at omega, the machine turns omega T + omega^2 / (2 dec) before it stands, T the
 scanner's response time plus the reaction, so omega is permitted while that is at most
@@ -23,56 +23,120 @@ most slew.max_speed, rounded down to 0.01 deg/s: a lower bound of omega*.
 
 from __future__ import annotations
 
+import math
+
 import numba as nb
 import numpy as np
 
-from fieldc.kernel import sweep
-from fieldc.kernel.envelope import _kinematics, _n_chunks, _norms
+from fieldc.kernel.envelope import _n_chunks
 from fieldc.kernel.geometry import make_pieces
+
+TWO_PI = 2.0 * math.pi
+GUARD = 1e-12  # relative, outward: what a bound's float rounding may have taken off
 
 ROUNDS = 6  # tries to raise each cell's certified speed towards omega*
 SPLIT_JOINTS = 3  # the widened cell's widest joints, each cut into SPLIT_PARTS
-SPLIT_PARTS = 3
+SPLIT_PARTS = 2
+
+
+@nb.njit(cache=True, inline="always")
+def _cos_top(lo, hi) -> float:
+    """The largest cos over [lo, hi] (radians, lo <= hi)."""
+    if math.ceil(lo / TWO_PI) * TWO_PI <= hi:
+        return 1.0
+    return max(math.cos(lo), math.cos(hi))
 
 
 @nb.njit(cache=True, parallel=True, nogil=True)
-def _reach(centres, halves, link, va, vb, r0, norms, lengths, base, n_links, n_chunks):
+def _reach(centres, halves, link, va, vb, r0, polar, lengths, base, n_links, n_chunks):
     """(n, n_links): an upper bound of the largest x of each link's dilated body over each
     cell (radians), the least x of it at the cell's centre (exact at the pose), and a
-    lower bound of that least x over the cell."""
+    lower bound of that least x over the cell. polar: (S, 4) |va|, arg va, |vb|, arg vb.
+
+    At every pose a piece's x is affine along it, so its extremes are at its ends; each
+    end's x over the cell is bounded two ways and the tighter taken: to first order
+    (x(c) +- sum_j h_j |y(c) - J_j,y(c)|, the x extent of its zonotope, plus the
+    remainder sum_k |w_k| H_k^2 / 2 of fieldc.kernel.sweep) and by intervals (x = base x +
+    sum_{k<m} l_k cos(phi_k) + |v| cos(phi_m + arg v), each term at its extreme over its
+    absolute angle's interval)."""
     n, n_joints = centres.shape
     top = np.full((n, n_links), -np.inf)
     low = np.full((n, n_links), np.inf)
     floor = np.full((n, n_links), np.inf)
     for t in nb.prange(n_chunks):
-        sc = np.zeros((22, max(sweep.scratch_size(n_joints), 4 * n_joints + 2)))
-        zero = np.zeros(n_joints)
+        jx = np.empty(n_joints + 1)
+        jy = np.empty(n_joints + 1)
+        cs = np.empty(n_joints)
+        sn = np.empty(n_joints)
+        phi_lo = np.empty(n_joints)
+        phi_hi = np.empty(n_joints)
+        big_h = np.empty(n_joints)
+        before_hi = np.empty(n_joints + 1)  # sum_{k<m} l_k max cos(phi_k), and min
+        before_lo = np.empty(n_joints + 1)
+        rest = np.empty(n_joints + 1)  # sum_{k<m} l_k H_k^2 / 2
         for k in range(t * n // n_chunks, (t + 1) * n // n_chunks):
             c, h = centres[k], halves[k]
-            for bounded in (False, True):
-                kin = _kinematics(c, h if bounded else zero, bounded, lengths, base, sc,
-                                  n_joints)  # fmt: skip
-                _, jx, jy, _, _, _, cos_, sin_ = kin
-                hx, hy = sc[7], sc[8]
-                for s in range(link.shape[0]):
-                    m = link[s]
-                    cs, sn = cos_[m], sin_[m]
-                    ax = jx[m] + cs * va[s, 0] - sn * va[s, 1]
-                    ay = jy[m] + sn * va[s, 0] + cs * va[s, 1]
-                    bx = jx[m] + cs * vb[s, 0] - sn * vb[s, 1]
-                    by = jy[m] + sn * vb[s, 0] + cs * vb[s, 1]
-                    if not bounded:
-                        low[k, m] = min(low[k, m], min(ax, bx) - r0[s])
-                        continue
-                    nh, rem = sweep.zonotope_hull(ax, ay, bx, by, norms[s, 0], norms[s, 1], m,
-                                                  jx, jy, h, lengths, sc, hx, hy)  # fmt: skip
-                    x, x0 = -np.inf, np.inf
-                    for q in range(nh):
-                        x = max(x, hx[q])
-                        x0 = min(x0, hx[q])
-                    top[k, m] = max(top[k, m], x + r0[s] + rem)
-                    floor[k, m] = min(floor[k, m], x0 - r0[s] - rem)
+            jx[0], jy[0] = base[0], base[1]
+            acc = hacc = 0.0
+            before_hi[0] = before_lo[0] = rest[0] = 0.0
+            for m in range(n_joints):
+                acc += c[m]
+                hacc += h[m]
+                cs[m], sn[m] = math.cos(acc), math.sin(acc)
+                jx[m + 1] = jx[m] + lengths[m] * cs[m]
+                jy[m + 1] = jy[m] + lengths[m] * sn[m]
+                phi_lo[m], phi_hi[m], big_h[m] = acc - hacc, acc + hacc, hacc
+                before_hi[m + 1] = before_hi[m] + lengths[m] * _cos_top(acc - hacc, acc + hacc)
+                before_lo[m + 1] = before_lo[m] - lengths[m] * _cos_top(
+                    acc - hacc + math.pi, acc + hacc + math.pi
+                )
+                rest[m + 1] = rest[m] + lengths[m] * hacc * hacc * 0.5
+            for s in range(link.shape[0]):
+                m = link[s]
+                for e in range(2):
+                    v = va[s] if e == 0 else vb[s]
+                    x = jx[m] + cs[m] * v[0] - sn[m] * v[1]
+                    y = jy[m] + sn[m] * v[0] + cs[m] * v[1]
+                    low[k, m] = min(low[k, m], x - r0[s])
+                    lin = 0.0
+                    for j in range(m + 1):
+                        lin += h[j] * abs(y - jy[j])
+                    norm, arg = polar[s, 2 * e], polar[s, 2 * e + 1]
+                    rem = rest[m] + norm * big_h[m] * big_h[m] * 0.5
+                    lo_t, hi_t = phi_lo[m] + arg, phi_hi[m] + arg
+                    x_hi = min(x + lin + rem, base[0] + before_hi[m] + norm * _cos_top(lo_t, hi_t))
+                    x_lo = max(
+                        x - lin - rem,
+                        base[0] + before_lo[m] - norm * _cos_top(lo_t + math.pi, hi_t + math.pi),
+                    )
+                    # outward by a rounding guard: cos and the sums round either way
+                    top[k, m] = max(top[k, m], x_hi + r0[s] + GUARD * (1.0 + abs(x_hi)))
+                    floor[k, m] = min(floor[k, m], x_lo - r0[s] - GUARD * (1.0 + abs(x_lo)))
     return top, low, floor
+
+
+@nb.njit(cache=True, parallel=True, nogil=True)
+def _least_turn_deg(top_x, axis_x, e, rmin, u_lo, u_hi, n_chunks):
+    """SpeedModel.least_turn_deg: (n,) degrees."""
+    n, n_links = top_x.shape
+    out = np.full(n, np.inf)
+    for t in nb.prange(n_chunks):
+        for k in range(t * n // n_chunks, (t + 1) * n // n_chunks):
+            best = np.inf
+            for m in range(n_links):
+                r = top_x[k, m] - axis_x
+                if not r > 0.0:
+                    continue
+                edge = math.sqrt(max(rmin * rmin - r * r, 0.0))
+                lo, hi = u_lo[m], u_hi[m]
+                for q in range(4):
+                    u = hi if q == 0 else lo if q == 1 else edge if q == 2 else -edge
+                    rho = math.hypot(r, u)
+                    if u >= lo and u <= hi and rho >= rmin * (1.0 - 1e-12):
+                        d = math.asin(min(1.0, e / rho)) - math.atan2(u, r)
+                        best = min(best, d)
+            out[k] = math.degrees(best) if best < np.inf else np.inf
+    return out
 
 
 class SpeedModel:
@@ -92,7 +156,11 @@ class SpeedModel:
         self.lo = np.array([j.min_deg for j in machine.arm.joints])
         self.hi = np.array([j.max_deg for j in machine.arm.joints])
         p = make_pieces(machine)
-        self.pieces = (p.link, p.va_m, p.vb_m, p.r0_m, _norms(p.va_m, p.vb_m))
+        polar = np.stack(
+            [np.hypot(*p.va_m.T), np.arctan2(p.va_m[:, 1], p.va_m[:, 0]),
+             np.hypot(*p.vb_m.T), np.arctan2(p.vb_m[:, 1], p.vb_m[:, 0])], axis=1,
+        )  # fmt: skip
+        self.pieces = (p.link, p.va_m, p.vb_m, p.r0_m, np.ascontiguousarray(polar))
         self.lengths = np.array([j.link.length_m for j in machine.arm.joints])
         self.base = np.asarray(machine.arm.base_m, dtype=np.float64)
 
@@ -102,8 +170,8 @@ class SpeedModel:
         least x over the cell, metres."""
         c = np.ascontiguousarray(np.radians(centres_deg), dtype=np.float64)
         h = np.ascontiguousarray(np.radians(halves_deg), dtype=np.float64)
-        link, va, vb, r0, norms = self.pieces
-        return _reach(c, h, link, va, vb, r0, norms, self.lengths, self.base, len(self.lengths),
+        link, va, vb, r0, polar = self.pieces
+        return _reach(c, h, link, va, vb, r0, polar, self.lengths, self.base, len(self.lengths),
                       _n_chunks(len(c)))  # fmt: skip
 
     def least_turn_deg(self, top_x):
@@ -117,18 +185,11 @@ class SpeedModel:
         radius's edge +-sqrt(rmin^2 - r*^2), whichever lie in the link's interval and are
         protected."""
         g = self.geometry
-        r = top_x - g.axis_x_m
-        edge = np.sqrt(np.maximum(g.rmin_m**2 - r**2, 0.0))
-        lo, hi = g.u_lo_m[None, :], g.u_hi_m[None, :]
-        best = np.full(r.shape, np.inf)
-        for u in (np.broadcast_to(hi, r.shape), np.broadcast_to(lo, r.shape), edge, -edge):
-            rho = np.hypot(r, u)
-            ok = (r > 0) & (u >= lo) & (u <= hi) & (rho >= g.rmin_m * (1 - 1e-12))
-            with np.errstate(invalid="ignore", divide="ignore"):
-                s = np.minimum(1.0, g.e_m / np.where(ok, rho, 1.0))
-                d = np.arcsin(s) - np.arctan2(u, r)
-            best = np.minimum(best, np.where(ok, d, np.inf))
-        return np.degrees(best.min(axis=1))
+        return _least_turn_deg(
+            np.ascontiguousarray(top_x, dtype=np.float64), float(g.axis_x_m), float(g.e_m),
+            float(g.rmin_m), np.ascontiguousarray(g.u_lo_m, dtype=np.float64),
+            np.ascontiguousarray(g.u_hi_m, dtype=np.float64), _n_chunks(len(top_x)),
+        )  # fmt: skip
 
     def omega(self, turn_deg):
         """Omega(D): the largest speed whose stopping turn is at most D (deg/s)."""

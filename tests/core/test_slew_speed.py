@@ -210,3 +210,63 @@ def test_a_link_that_enters_the_blind_zone_somewhere_in_a_cell_is_named_for_the_
             want = np.zeros(len(m.arm.joints), dtype=bool)
             np.logical_or.at(want, link, blind)
             assert (got[k] | ~want).all(), f"cell {k}: a pose inside it has a blind link"
+
+
+def test_reach_bounds_every_pose_of_the_box():
+    """SpeedModel.reach over random boxes of thor-slewing's joints, from a cell's width to
+    a widened cell's (up to 40 deg half-width per joint), against the links' x extremes at
+    the box's corners and random poses in it (brute force: every piece end at the pose,
+    the piece's radius added); over a box of zero width both bounds are the pose's own."""
+    import dataclasses
+    from pathlib import Path
+
+    from fieldc.kernel.geometry import make_pieces
+    from fieldc.machine.check import load_machine
+
+    root = Path(__file__).resolve().parents[2]
+    m = load_machine(root / "machines" / "thor-slewing.yaml")
+    view = dataclasses.replace(m, scanner=m.all_scanners()[0], scanners=())
+    model = SpeedModel(view, slew_geometry(view, view.scanner))
+    p = make_pieces(view)
+    lengths = np.array([j.link.length_m for j in view.arm.joints])
+    lo = np.array([j.min_deg for j in view.arm.joints])
+    hi = np.array([j.max_deg for j in view.arm.joints])
+    nj = len(lo)
+
+    def extremes(poses_deg):
+        """(largest x, least x) of each link's dilated body at each pose: (k, nj) each."""
+        phi = np.cumsum(np.radians(poses_deg), axis=1)
+        joints = np.zeros((len(poses_deg), nj + 1, 2))
+        joints[:, 0] = view.arm.base_m
+        step = lengths[None, :, None] * np.stack([np.cos(phi), np.sin(phi)], axis=-1)
+        joints[:, 1:] = joints[:, :1] + np.cumsum(step, axis=1)
+        big = np.full((len(poses_deg), nj), -np.inf)
+        small = np.full((len(poses_deg), nj), np.inf)
+        for s in range(len(p.link)):
+            m_ = p.link[s]
+            cs, sn = np.cos(phi[:, m_]), np.sin(phi[:, m_])
+            for v in (p.va_m[s], p.vb_m[s]):
+                x = joints[:, m_, 0] + cs * v[0] - sn * v[1]
+                big[:, m_] = np.maximum(big[:, m_], x + p.r0_m[s])
+                small[:, m_] = np.minimum(small[:, m_], x - p.r0_m[s])
+        return big, small
+
+    rng = np.random.default_rng(3)
+    n = 300
+    c = rng.uniform(lo, hi, (n, nj))
+    h = rng.uniform(0.0, 1.0, (n, nj)) ** 2 * 40.0
+    top, low, floor = model.reach(c, h)
+    corners = np.array([[1.0 if (o >> j) & 1 else -1.0 for j in range(nj)] for o in range(1 << nj)])
+    u = np.vstack([corners, rng.uniform(-1, 1, (200, nj))])
+    close = 0
+    for k in range(n):
+        big, small = extremes(c[k] + u * h[k])
+        assert (big.max(axis=0) <= top[k] + 1e-9).all(), k
+        assert (small.min(axis=0) >= floor[k] - 1e-9).all(), k
+        close += int((top[k] - big.max(axis=0) < 0.05).sum())
+    assert close > n  # not vacuous: over a third of the links' bounds within 5 cm
+    at_c = extremes(c)
+    flat = model.reach(c, np.zeros_like(h))
+    assert np.array_equal(flat[1], low)  # the least x at the centre, whatever the box
+    for bound, exact in ((flat[0], at_c[0]), (flat[1], at_c[1]), (flat[2], at_c[1])):
+        assert np.allclose(bound, exact, rtol=0, atol=1e-9)
