@@ -247,12 +247,17 @@ def test_a_mirrored_scanner_reuses_its_twin_and_writes_the_same_bytes(tmp_path, 
     ],
 )
 def test_a_scanner_that_is_not_a_mirror_is_built_on_its_own(tmp_path, change):
+    text = MIRRORED.replace(*change)
+    assert text != MIRRORED
+    assert _twin_found(tmp_path / "changed.yaml", text) is False
+    assert _twin_found(tmp_path / "mirrored.yaml", MIRRORED) is True
+
+
+def _twin_found(path: Path, text: str) -> bool:
+    """Does the machine's second scanner find the first as its mirror twin?"""
     from fieldc.build import pipeline
     from fieldc.machine.check import load_machine
 
-    text = MIRRORED.replace(*change)
-    assert text != MIRRORED
-    path = tmp_path / "m.yaml"
     path.write_text(text)
     m = load_machine(path)
     left, right = (
@@ -260,13 +265,6 @@ def test_a_scanner_that_is_not_a_mirror_is_built_on_its_own(tmp_path, change):
     )
     done = [pipeline.State(machine_path="", method="fieldc", out_dir=None, machine=left,
                            slew_geometry=pipeline._slew_geometry(left))]  # fmt: skip
-    assert pipeline._mirror_twin(right, done) is None
-    exact = MIRRORED
-    path.write_text(exact)
-    m = load_machine(path)
-    left, right = (
-        pipeline.dataclasses.replace(m, scanner=s, scanners=()) for s in m.all_scanners()
-    )
-    done = [pipeline.State(machine_path="", method="fieldc", out_dir=None, machine=left,
-                           slew_geometry=pipeline._slew_geometry(left))]  # fmt: skip
-    assert pipeline._mirror_twin(right, done) is done[0]
+    twin = pipeline._mirror_twin(right, done)
+    assert twin is None or twin is done[0]
+    return twin is not None
