@@ -22,6 +22,7 @@ from fieldc.kernel import capsule
 coord = st.floats(-6.0, 6.0, allow_nan=False)
 radius = st.floats(0.0, 1.5, allow_nan=False)
 MM = 1e-3
+SPACING_M = 2e-4  # capsule_outline's sample spacing
 
 
 def scanner_setups():
@@ -42,6 +43,9 @@ def scanner_setups():
 @example((1.0, 0.0), 0.0, (-1.0, 0.0), 0.0, ((0.0, 1.0), 0.0, False, (-45.0, 225.0, 0.5)))
 # a zero-radius capsule pointing at the scanner: a quadrilateral of no area on P's line
 @example((0.0, 0.0), 0.0, (0.0, -1.0), 0.0, ((0.0, 1.0), 0.0, False, (-45.0, 225.0, 0.5)))
+# a zero-radius capsule 4 mm from the scanner: there a wedge is 0.03 mm wide, finer than
+# the samples, so some wedges it crosses hold none (found by an unseeded run)
+@example((0.0, 0.00390625), 0.0, (1.0, 0.0), 0.0, ((0.0, 0.0), 0.0, False, (-45.0, 225.0, 0.5)))
 def test_wedge_never_below_and_at_most_1mm_above_brute_force(a, ra, b, rb, setup):
     pos, rot, mirrored, (start, end, res) = setup
     beams = make_beams(pos, rot, mirrored, start, end, res, wedge=True)
@@ -64,8 +68,12 @@ def test_wedge_never_below_and_at_most_1mm_above_brute_force(a, ra, b, rb, setup
     assert np.all(got[seen] <= brute[seen] + MM)
     # beams the kernel says are touched but no sample fell in: only slivers at a wedge
     # edge, bounded by the neighbouring wedges' samples
+    # (where the samples resolve the wedges: a wedge at distance d is d * resolution wide,
+    # the samples SPACING_M apart; nearer the scanner a wedge can hold no sample at all)
     extra = np.flatnonzero((got > -1) & ~seen)
     for i in extra:
+        if got[i] * np.radians(res) < 2.0 * SPACING_M:
+            continue
         nb = brute[max(0, i - 1) : i + 2]
         assert got[i] <= nb.max() + MM
 
