@@ -68,7 +68,13 @@ def _add_kernels(wheel: Path) -> None:
         env = dict(os.environ, PYTHONPATH=path, PYTHONDONTWRITEBYTECODE="1")
         env.pop("NUMBA_CACHE_DIR", None)  # numba's own place: __pycache__ beside each module
         print("fieldc: compiling the kernels into the wheel (a few minutes)", file=sys.stderr)
-        subprocess.run([sys.executable, "-m", "fieldc.precompile"], cwd=root, env=env, check=True)
+        done = subprocess.run([sys.executable, "-m", "fieldc.precompile"], cwd=root, env=env)
+        if done.returncode != 0:
+            raise RuntimeError(
+                f"fieldc: compiling the kernels into the wheel failed (exit {done.returncode}, "
+                "its output above); FIELDC_PRECOMPILE=0 pip install . installs fieldc without "
+                "them (they then compile on first use)"
+            )
         files = sorted(
             p for p in (root / "fieldc").rglob("*") if p.suffix in CACHE_SUFFIXES and p.is_file()
         )

@@ -47,7 +47,7 @@ MIN_STRIP_M = 1e-5  # strips are halved down to this (a rectangle overshoots by 
 EPS_M = 1e-9  # what a crossing may reach beyond its field (as fieldc.verify.proof)
 INSIDE = 1.0e9  # fov overshoot when the scanner lies inside a crossing rectangle
 _TOL = 1e-12
-N_KINDS = 4  # enclosures of one piece over a box, at most
+N_KINDS = 3  # enclosures of one piece over a box, at most (fieldc.verify.slewcheck)
 
 
 @nb.njit(cache=True, inline="always")

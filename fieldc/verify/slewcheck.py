@@ -262,8 +262,7 @@ def _enlarged(s: Setup, c: np.ndarray, h: np.ndarray):
     ends_link = np.concatenate([pc.link, pc.link])
     delta = motion_bound_m(ends, joints, ends_link, hr)
     grow = np.maximum(delta[:, :n_pieces], delta[:, n_pieces:])
-    lo_a, hi_a = _end_ranges(s, c, h, pc.va_m)
-    lo_b, hi_b = _end_ranges(s, c, h, pc.vb_m)
+    (lo_a, hi_a), (lo_b, hi_b) = _end_ranges(s, c, h, pc.va_m, pc.vb_m)
     segs, rads, piece, kind, link = [], [], [], [], []
     for p in range(n_pieces):
         m = int(pc.link[p])
@@ -298,9 +297,10 @@ def _enlarged(s: Setup, c: np.ndarray, h: np.ndarray):
     )
 
 
-def _end_ranges(s: Setup, c: np.ndarray, h: np.ndarray, v: np.ndarray):
+def _end_ranges(s: Setup, c: np.ndarray, h: np.ndarray, *points: np.ndarray) -> list:
     """Each body point's (link frame v (S, 2), on its piece's link) x and y range over
-    the boxes: lo, hi (n, S, 2), widened outward by a rounding guard."""
+    the boxes: per array of points, (lo, hi) (n, S, 2), widened outward by a rounding
+    guard."""
     pc = s.pieces
     lengths = s.chain.lengths_m
     phi_c = np.cumsum(np.radians(c), axis=1)
@@ -314,25 +314,26 @@ def _end_ranges(s: Setup, c: np.ndarray, h: np.ndarray, v: np.ndarray):
             lengths[None, :] * _cos_max(p_lo - shift + math.pi, p_hi - shift + math.pi), axis=1
         )
         ranges.append((top, bot))
-    norm, arg = np.hypot(v[:, 0], v[:, 1]), np.arctan2(v[:, 1], v[:, 0])
-    lo = np.empty((len(c), len(v), 2))
-    hi = np.empty((len(c), len(v), 2))
-    for p in range(len(v)):
-        m = int(pc.link[p])
-        for axis, shift in enumerate((0.0, half)):
-            top, bot = ranges[axis]
-            before_hi = top[:, m - 1] if m else 0.0
-            before_lo = bot[:, m - 1] if m else 0.0
-            lo_t, hi_t = p_lo[:, m] + arg[p] - shift, p_hi[:, m] + arg[p] - shift
-            hi[:, p, axis] = s.chain.base_m[axis] + before_hi + norm[p] * _cos_max(lo_t, hi_t)
-            lo[:, p, axis] = (
-                s.chain.base_m[axis]
-                + before_lo
-                - norm[p] * _cos_max(lo_t + math.pi, hi_t + math.pi)
-            )
-    guard_lo = 1e-12 * (1.0 + np.abs(lo))
-    guard_hi = 1e-12 * (1.0 + np.abs(hi))
-    return lo - guard_lo, hi + guard_hi
+    out = []
+    for v in points:
+        norm, arg = np.hypot(v[:, 0], v[:, 1]), np.arctan2(v[:, 1], v[:, 0])
+        lo = np.empty((len(c), len(v), 2))
+        hi = np.empty((len(c), len(v), 2))
+        for p in range(len(v)):
+            m = int(pc.link[p])
+            for axis, shift in enumerate((0.0, half)):
+                top, bot = ranges[axis]
+                before_hi = top[:, m - 1] if m else 0.0
+                before_lo = bot[:, m - 1] if m else 0.0
+                lo_t, hi_t = p_lo[:, m] + arg[p] - shift, p_hi[:, m] + arg[p] - shift
+                hi[:, p, axis] = s.chain.base_m[axis] + before_hi + norm[p] * _cos_max(lo_t, hi_t)
+                lo[:, p, axis] = (
+                    s.chain.base_m[axis]
+                    + before_lo
+                    - norm[p] * _cos_max(lo_t + math.pi, hi_t + math.pi)
+                )
+        out.append((lo - 1e-12 * (1.0 + np.abs(lo)), hi + 1e-12 * (1.0 + np.abs(hi))))
+    return out
 
 
 def _box_hull_edges(lo_a, hi_a, lo_b, hi_b) -> np.ndarray:
@@ -692,9 +693,8 @@ def box_end_x(s: Setup, c: np.ndarray, h: np.ndarray, seg: np.ndarray) -> np.nda
         lever = np.abs(ends[:, k, 1, None] - joints[:, : m + 1, 1])  # (n, m + 1)
         e = remainder_m(lengths, int(m), float(v_norm[k]), hr)
         first[:, k] = ends[:, k, 0] + (lever * hr[:, : m + 1]).sum(axis=1) + e
-    by_interval = np.concatenate(
-        [_end_ranges(s, c, h, pc.va_m)[1][..., 0], _end_ranges(s, c, h, pc.vb_m)[1][..., 0]], axis=1
-    )
+    (_, hi_a), (_, hi_b) = _end_ranges(s, c, h, pc.va_m, pc.vb_m)
+    by_interval = np.concatenate([hi_a[..., 0], hi_b[..., 0]], axis=1)
     best = np.minimum(np.minimum(by_motion, first), by_interval)
     return best + 1e-12 * (1.0 + np.abs(best))
 

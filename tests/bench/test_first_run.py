@@ -21,7 +21,7 @@ RUN_TIMEOUT_S = 1200.0
 @pytest.fixture(scope="module")
 def fresh_venv(tmp_path_factory):
     """A new venv with fieldc installed from this checkout, not editable: (its fieldc
-    script, the install's usage)."""
+    script, the install's usage, the work folder)."""
     work = tmp_path_factory.mktemp("first-run")
     venv = work / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
