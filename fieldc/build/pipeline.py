@@ -140,13 +140,14 @@ def cluster(state: State, progress: Progress) -> State:
 def envelope(state: State, progress: Progress) -> State:
     """Exact requirements at the cell centres: the fields' lower bounds; physical checks."""
     from fieldc.build.refine import fov_error
-    from fieldc.kernel.envelope import FOV_OUT
+    from fieldc.kernel.envelope import FOV_OUT, NONE
 
     m = state.machine
     kernel = state.kernel
     centres = state.grid.centres_deg
     with progress.stage("envelope") as advance:
-        lower, status, near, _ = kernel.exact(centres, state.group, state.n_groups)
+        floor = np.full((state.n_groups, kernel.beams.n), NONE)  # gated: maxima only
+        lower, status, near, _ = kernel.exact(centres, state.group, state.n_groups, floor)
         advance(1)
     out = np.flatnonzero(status & FOV_OUT)
     if len(out):

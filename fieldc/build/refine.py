@@ -69,7 +69,9 @@ def refine(
     depth_limited = 0
     while len(c):
         last = depth >= MAX_DEPTH
-        part, reject, split, status = kernel.bounded(c, h, g, lower, tolerance_m, last)
+        # the leaves cover every pose lower was taken at, so the fields reach it: the
+        # pass may leave out what stays below it (the same fields in the end)
+        part, reject, split, status = kernel.bounded(c, h, g, lower, tolerance_m, last, lower)
         np.maximum(fields, part, out=fields)
         leaves += np.bincount(g[~reject], minlength=n_groups)
         if last:
@@ -106,7 +108,8 @@ def refine(
             once = distinct_rows(poses, groups) if shared else np.arange(len(poses))
             if shared:
                 once = once[in_runs(groups[once], poses[once, :-1])]
-            part_low, st, _, _ = kernel.exact(poses[once], groups[once], n_groups)
+            # lower as floor: pieces that cannot raise it are not computed
+            part_low, st, _, _ = kernel.exact(poses[once], groups[once], n_groups, lower)
             if (st & FOV_OUT).any():
                 # the message names the poses as the whole array has them
                 _, st, _, _ = kernel.exact(poses, groups, n_groups)

@@ -30,6 +30,9 @@ NONE = capsule.NONE
 # status bits of a cell
 FOV_OUT = 1  # some (bounded) piece reaches outside the field of view
 INSIDE = 2  # the scanner lies inside some (bounded) piece
+# a bounded pass passes over a piece that stays below its group's lower bound less this on
+# every beam of its capsule (see _bounded_pass): far above the rounding of any bound
+KEEP_SLACK_M = 1e-6
 
 
 @nb.njit(cache=True, inline="always")
@@ -67,7 +70,7 @@ def _sc(n_joints):
 def _scratch(n_beams, n_pieces, n_joints):
     """Per-thread buffers of _cell_requirements: buf, who, work, sc, cand, piece_c,
     piece_z, per-piece capsule data (n_pieces, 17) float and (n_pieces, 7) int, the visit
-    order (n_pieces,), and +inf (n_beams,) (see there)."""
+    order (n_pieces,), +inf (n_beams,) and the skip gate (n_beams,) (see there)."""
     return (
         np.full(n_beams, NONE),
         np.zeros(n_beams, dtype=np.int64),
@@ -80,6 +83,7 @@ def _scratch(n_beams, n_pieces, n_joints):
         np.zeros((n_pieces, 7), dtype=np.int64),
         np.zeros(n_pieces, dtype=np.int64),
         np.full(n_beams, np.inf),
+        np.full(n_beams, NONE),
     )
 
 
@@ -161,9 +165,9 @@ ALL, ARM, LAST = 0, 1, 2  # the pieces _pieces_into takes: all, all but the last
 @nb.njit(cache=True)
 def _cell_requirements(c, h, bounded, arm, geo, ub, uc, scratch, enough, want_near):
     """Requirements of one cell (bounded) or pose (not bounded) into buf: _pieces_into of
-    all pieces (see there)."""
-    return _pieces_into(c, h, bounded, arm, geo, ub, uc, scratch, enough, want_near, ALL,
-                        geo[4], -1)  # fmt: skip
+    all pieces (see there), none passed over for `keep`."""
+    return _pieces_into(c, h, bounded, arm, geo, ub, uc, scratch, enough, enough, want_near,
+                        ALL, geo[4], -1)  # fmt: skip
 
 
 @nb.njit(cache=True)
@@ -180,7 +184,8 @@ def _memo(n_beams, n_joints):
 
 
 @nb.njit(cache=True)
-def _requirements(c, h, bounded, arm, geo, ub, uc, scratch, enough, want_near, memo, tag):
+def _requirements(c, h, bounded, arm, geo, ub, uc, scratch, enough, keep, want_near, memo,
+                  tag):  # fmt: skip
     """_cell_requirements, the pieces of every link but the last taken from memo when the
     cell memo last saw had the same centre and half-widths on the joints before the last
     and the same tag (a bounded pass's group, whose `enough` those pieces' bounds depend
@@ -202,7 +207,7 @@ def _requirements(c, h, bounded, arm, geo, ub, uc, scratch, enough, want_near, m
             buf[i] = vals[i]
             who[i] = whos[i]
     else:
-        lo, hi, st, nr = _pieces_into(c, h, bounded, arm, geo, ub, uc, scratch, enough,
+        lo, hi, st, nr = _pieces_into(c, h, bounded, arm, geo, ub, uc, scratch, enough, keep,
                                       want_near, ARM, geo[4], -1)  # fmt: skip
         for j in range(last):
             key[j] = c[j]
@@ -213,13 +218,14 @@ def _requirements(c, h, bounded, arm, geo, ub, uc, scratch, enough, want_near, m
             vals[i] = buf[i]
             whos[i] = who[i]
         ints[0], ints[1], ints[2], ints[3] = 1, lo, hi, st
-    lo2, hi2, st2, nr2 = _pieces_into(c, h, bounded, arm, geo, ub, uc, scratch, enough,
+    lo2, hi2, st2, nr2 = _pieces_into(c, h, bounded, arm, geo, ub, uc, scratch, enough, keep,
                                       want_near, LAST, lo, hi)  # fmt: skip
     return lo2, hi2, st | st2, min(nr, nr2)
 
 
 @nb.njit(cache=True)
-def _pieces_into(c, h, bounded, arm, geo, ub, uc, scratch, enough, want_near, part, lo0, hi0):
+def _pieces_into(c, h, bounded, arm, geo, ub, uc, scratch, enough, keep, want_near, part, lo0,
+                 hi0):  # fmt: skip
     """Requirements of one cell (bounded) or pose (not bounded) into buf (n_beams,),
     NONE where nothing; who[i] = the piece that set buf[i] (the first in piece order
     among equal values); work[s, j] = joint j's share of piece s's displacement. buf,
@@ -228,6 +234,8 @@ def _pieces_into(c, h, bounded, arm, geo, ub, uc, scratch, enough, want_near, pa
     enough: (n_beams,) a piece whose capsule bound is at most this on all its beams
     skips the (costlier) hull bound; the cell's acceptance against lower + tolerance
     cannot change by it (pass -inf everywhere to always take the smaller bound).
+    keep: (n_beams,) a piece whose far bound stays below this on every beam of its
+    capsule is passed over as if earlier pieces held more there (-inf: none is).
     Returns (lo, hi, status, near): the beam range written, status bits, and the
     nearest distance from P to any piece (inf unless want_near).
     part: the pieces taken, ALL, ARM (those of every link but the last) or LAST (the
@@ -239,7 +247,7 @@ def _pieces_into(c, h, bounded, arm, geo, ub, uc, scratch, enough, want_near, pa
     min are exact, ties go to the lower piece); a beam where a piece's capsule provably
     stays below what earlier pieces wrote (capsule.far_bound) cannot change buf or who
     and is not computed, unless its capsule value could still decide `enough`."""
-    buf, who, work, sc, cand, piece_c, piece_z, pdat, pint, order, always = scratch
+    buf, who, work, sc, cand, piece_c, piece_z, pdat, pint, order, always, above = scratch
     link, va, vb, r0, lengths, base, norms = arm
     n_joints = len(lengths)
     n_pieces = link.shape[0]
@@ -313,28 +321,28 @@ def _pieces_into(c, h, bounded, arm, geo, ub, uc, scratch, enough, want_near, pa
         tang, inside, caps_ok, ci0, ci1 = q[0] != 0, q[1] != 0, q[2] != 0, q[3], q[4]
         ia, ib = q[5], q[6]
         if not bounded:
-            if caps_ok:
+            if caps_ok and not _below(far, buf, keep, ci0, ci1):
                 capsule.beams_at(ax, ay, ra, bx, by, rb, tang, tx, ci0, ci1, geo, ub, uc, ia,
                                  ib, fa, fb, far, always, buf, buf, who, s, True)  # fmt: skip
             continue
+        gate = buf  # a beam's value is not computed where far stays below this
         if caps_ok and far < np.inf:
             # below the maximum on every beam of its capsule: those beams are already in
             # lo..hi (written by earlier pieces), the status needs no hull when the
-            # capsule is in view, so nothing of this piece can change a result
-            below = True
+            # capsule is in view, so nothing of this piece can change a result; below
+            # keep likewise (see there), on its own beams as on all
             for i in range(ci0, ci1 + 1):
-                if not far < buf[i]:
-                    below = False
-                    break
-            if below:
+                above[i] = max(buf[i], keep[i])
+            if _below(far, above, above, ci0, ci1):
                 continue
+            gate = above
         m = link[s]
         # the capsule's values first: enough on its own where it already passes
         caps_done = False
         easy = False
         if caps_ok and ci1 >= ci0:
             capsule.beams_at(ax, ay, ra, bx, by, rb, tang, tx, ci0, ci1, geo, ub, uc, ia, ib,
-                             fa, fb, far, enough, buf, piece_c, who, s, False)  # fmt: skip
+                             fa, fb, far, enough, gate, piece_c, who, s, False)  # fmt: skip
             caps_done = True
             easy = True
             for i in range(ci0, ci1 + 1):
@@ -371,11 +379,11 @@ def _pieces_into(c, h, bounded, arm, geo, ub, uc, scratch, enough, want_near, pa
             hi_all = max(hi_all, i1)
         if caps_ok and not caps_done and i1 >= i0:
             capsule.beams_at(ax, ay, ra, bx, by, rb, tang, tx, i0, i1, geo, ub, uc, ia, ib, fa,
-                             fb, far, enough, buf, piece_c, who, s, False)  # fmt: skip
+                             fb, far, enough, gate, piece_c, who, s, False)  # fmt: skip
         if zono_ok:
             # far bounds the piece's values min(capsule, hull) where the capsule is in view
             sweep.hull_beams_into(hx, hy, nh, rz, sc[20], sc[21], i0, i1, geo, ub, uc, cand,
-                                  piece_z, sc[10:18], buf, far)  # fmt: skip
+                                  piece_z, sc[10:18], gate, far)  # fmt: skip
         # skipped beams hold NONE in piece_c / piece_z, so v = NONE: no change
         for i in range(i0, i1 + 1):
             if caps_ok and zono_ok:
@@ -393,6 +401,17 @@ def _pieces_into(c, h, bounded, arm, geo, ub, uc, scratch, enough, want_near, pa
     return lo_all, hi_all, status, near
 
 
+@nb.njit(cache=True, inline="always")
+def _below(far, buf, keep, i0, i1) -> bool:
+    """Whether far (finite) stays below buf or keep on every beam i0..i1."""
+    if not far < np.inf:
+        return False
+    for i in range(i0, i1 + 1):
+        if not (far < buf[i] or far < keep[i]):
+            return False
+    return True
+
+
 @nb.njit(cache=True)
 def _reduce(out):
     """Max over the chunk axis: (n_chunks, n_groups, n_beams) -> (n_groups, n_beams)."""
@@ -406,12 +425,18 @@ def _reduce(out):
 
 
 @nb.njit(cache=True, parallel=True, nogil=True)
-def _exact_pass(centres, group, n_groups, arm, geo, ub, uc, n_chunks):
-    """Exact requirements at poses, max-reduced per group: (n_groups, n_beams); per
-    pose: status bits, nearest distance, largest requirement."""
+def _exact_pass(centres, group, n_groups, floor, gated, arm, geo, ub, uc, n_chunks):
+    """Exact requirements at poses, max-reduced per group and with floor (n_groups,
+    n_beams): (n_groups, n_beams); per pose: status bits, nearest distance, largest
+    requirement. gated: a piece whose far bound stays below what its group holds already
+    (floor, or a pose before it in its chunk) on every beam of its capsule is passed
+    over, which changes no maximum (the largest requirement of a pose is then that of
+    the pieces computed)."""
     n, n_joints = centres.shape
     n_beams = geo[4]
-    out = np.full((n_chunks, n_groups, n_beams), NONE)
+    out = np.empty((n_chunks, n_groups, n_beams))
+    for t in range(n_chunks):
+        out[t] = floor
     status = np.zeros(n, dtype=np.int64)
     near = np.empty(n)
     far = np.empty(n)
@@ -424,12 +449,14 @@ def _exact_pass(centres, group, n_groups, arm, geo, ub, uc, n_chunks):
         buf = scratch[0]
         for q in range(t * n // n_chunks, (t + 1) * n // n_chunks):
             k = order[q]
+            g = group[k]
+            # gated, the memo's pieces were passed over against their group's maxima
+            keep, tag = (out[t, g], g) if gated else (never, 0)
             lo, hi, st, nr = _requirements(
-                centres[k], zero, False, arm, geo, ub, uc, scratch, never, True, memo, 0
+                centres[k], zero, False, arm, geo, ub, uc, scratch, never, keep, True, memo, tag
             )
             status[k] = st
             near[k] = nr
-            g = group[k]
             mx = NONE
             for i in range(lo, hi + 1):
                 v = buf[i]
@@ -460,7 +487,7 @@ def _exact_cells(centres, arm, geo, ub, uc, n_chunks):
         for q in range(t * n // n_chunks, (t + 1) * n // n_chunks):
             k = order[q]
             lo, hi, st, _ = _requirements(
-                centres[k], zero, False, arm, geo, ub, uc, scratch, never, False, memo, 0
+                centres[k], zero, False, arm, geo, ub, uc, scratch, never, never, False, memo, 0
             )
             status[k] = st
             for i in range(lo, hi + 1):
@@ -492,7 +519,7 @@ def _exact_mm(centres, arm, geo, ub, uc, col_of, error_m, limit, out, n_chunks):
             row = out[k]
             row[:] = 0
             lo, hi, st, _ = _requirements(
-                centres[k], zero, False, arm, geo, ub, uc, scratch, never, False, memo, 0
+                centres[k], zero, False, arm, geo, ub, uc, scratch, never, never, False, memo, 0
             )
             status[t] |= st
             for i in range(lo, hi + 1):
@@ -511,14 +538,23 @@ def _exact_mm(centres, arm, geo, ub, uc, col_of, error_m, limit, out, n_chunks):
 
 
 @nb.njit(cache=True, parallel=True, nogil=True)
-def _bounded_pass(centres, halves, group, n_groups, lower, tol, accept_all, arm, geo, ub, uc,
-                  n_chunks):  # fmt: skip
+def _bounded_pass(centres, halves, group, n_groups, lower, tol, accept_all, floor, arm, geo, ub,
+                  uc, n_chunks):  # fmt: skip
     """Bounded requirements of cells (every pose of the cell's box). A cell whose bound
     exceeds its group's lower bound by more than tol on some beam, or leaves the field
     of view, is rejected and gets the joint to split: the joint with the largest share
     in the displacement of the piece that exceeds (or moves most). Other cells are
     folded into their group's field; accept_all folds every cell in the field of view.
-    Returns fields (n_groups, n_beams), reject (n,) bool, split_joint (n,), status (n,)."""
+    Returns fields (n_groups, n_beams), reject (n,) bool, split_joint (n,), status (n,).
+
+    floor (n_groups, n_beams): a field the caller's final fields are known to reach
+    (refine's lower bound: its leaves cover every pose it was taken at). A piece whose
+    far bound stays below keep = min(floor - KEEP_SLACK_M, lower + tol) on every beam of
+    its capsule is passed over, and so is a beam of a piece where it stays below keep:
+    within lower + tol such a value rejects no cell, and the largest value on a beam,
+    where the final fields take it, is never one below floor. So fields differ from those
+    with floor = -inf only where they stay below keep; reject, split and status not at
+    all."""
     n, n_joints = centres.shape
     n_beams = geo[4]
     n_pieces = arm[0].shape[0]
@@ -530,6 +566,11 @@ def _bounded_pass(centres, halves, group, n_groups, lower, tol, accept_all, arm,
     enough = np.full((n_groups, n_beams), -np.inf)
     if not accept_all:
         enough = lower + tol
+    # a piece that stays below keep changes no result (see above); within enough, it
+    # rejects no cell either
+    keep = floor - KEEP_SLACK_M
+    if not accept_all:
+        keep = np.minimum(keep, enough)
     order = _dealt(n, n_chunks)
     for t in nb.prange(n_chunks):
         scratch = _scratch(n_beams, n_pieces, n_joints)
@@ -540,7 +581,7 @@ def _bounded_pass(centres, halves, group, n_groups, lower, tol, accept_all, arm,
             k = order[q]
             g = group[k]
             lo, hi, st, _ = _requirements(centres[k], halves[k], True, arm, geo, ub, uc,
-                                          scratch, enough[g], False, memo, g)  # fmt: skip
+                                          scratch, enough[g], keep[g], False, memo, g)  # fmt: skip
             status[k] = st
             for s in range(n_pieces):
                 moves[s] = work[s].sum()
@@ -656,16 +697,21 @@ class Kernel:
     def _rad(angles_deg: np.ndarray) -> np.ndarray:
         return np.ascontiguousarray(np.radians(angles_deg), dtype=np.float64)
 
-    def exact(self, centres_deg: np.ndarray, group: np.ndarray, n_groups: int):
+    def exact(self, centres_deg: np.ndarray, group: np.ndarray, n_groups: int, floor=None):
         """Exact requirements at poses, per group.
 
         centres_deg: (n, n_joints) degrees; group: (n,) int64 in [0, n_groups).
         Returns lower (n_groups, n_beams) metres (NONE = nothing), status (n,) int bits,
-        near (n,) metres, far (n,) metres (largest requirement of each pose)."""
+        near (n,) metres, far (n,) metres (largest requirement of each pose).
+        floor: None, or (n_groups, n_beams) metres: lower is then its maximum with floor,
+        and pieces that cannot raise it are not computed (the same lower, status and
+        near; far only of the pieces computed)."""
         c = self._rad(centres_deg)
         g = np.ascontiguousarray(group, dtype=np.int64)
-        return _exact_pass(c, g, n_groups, self.arm, self.geo, self.ub, self.uc,
-                           _n_chunks(len(c)))  # fmt: skip
+        gated = floor is not None
+        fl = np.full((n_groups, self.geo[4]), NONE) if floor is None else floor
+        return _exact_pass(c, g, n_groups, np.ascontiguousarray(fl, dtype=np.float64), gated,
+                           self.arm, self.geo, self.ub, self.uc, _n_chunks(len(c)))  # fmt: skip
 
     def exact_cells(self, centres_deg: np.ndarray) -> np.ndarray:
         """Exact requirement of each pose on each beam: (n, n_beams) float32 metres,
@@ -695,17 +741,21 @@ class Kernel:
                                 _n_chunks(len(centres_rad)))  # fmt: skip
         return int(st), bool(outside)
 
-    def bounded(self, centres_deg, halves_deg, group, lower, tol_m: float, accept_all=False):
+    def bounded(self, centres_deg, halves_deg, group, lower, tol_m: float, accept_all=False,
+                floor=None):  # fmt: skip
         """Bounded requirements of cells (centres_deg, halves_deg: (n, n_joints) degrees).
 
         Returns fields (n_groups, n_beams) metres from the accepted cells, reject (n,) bool,
-        split_joint (n,) int, status (n,) int bits."""
+        split_joint (n,) int, status (n,) int bits. floor: None, or (n_groups, n_beams) a
+        field the final fields are known to reach; the fields may then leave out what
+        stays below it (see _bounded_pass)."""
         c = self._rad(centres_deg)
         h = self._rad(halves_deg)
         g = np.ascontiguousarray(group, dtype=np.int64)
         lw = np.ascontiguousarray(lower, dtype=np.float64)
-        return _bounded_pass(c, h, g, lw.shape[0], lw, float(tol_m), bool(accept_all), self.arm,
-                             self.geo, self.ub, self.uc, _n_chunks(len(c)))  # fmt: skip
+        fl = np.full_like(lw, -np.inf) if floor is None else np.ascontiguousarray(floor, np.float64)
+        return _bounded_pass(c, h, g, lw.shape[0], lw, float(tol_m), bool(accept_all), fl,
+                             self.arm, self.geo, self.ub, self.uc, _n_chunks(len(c)))  # fmt: skip
 
     def cell_requirements(self, centre_deg, half_deg, bounded: bool = True) -> np.ndarray:
         """One cell's (or pose's) per-beam requirement: (n_beams,) metres, NONE = nothing."""

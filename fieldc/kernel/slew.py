@@ -849,13 +849,18 @@ class SlewKernel:
     def _rad(angles_deg) -> np.ndarray:
         return np.ascontiguousarray(np.radians(angles_deg), dtype=np.float64)
 
-    def exact(self, centres_deg, group, n_groups: int):
+    def exact(self, centres_deg, group, n_groups: int, floor=None):
         """Requirements at poses, per group: (lower (n_groups, n_beams) metres, status
-        (n,), near (n,) metres, far (n,) metres), as Kernel.exact."""
+        (n,), near (n,) metres, far (n,) metres), as Kernel.exact (floor: lower is its
+        maximum with floor; every piece is computed)."""
         c = self._rad(centres_deg)
         g = np.ascontiguousarray(group, dtype=np.int64)
-        return _exact_pass(c, g, n_groups, self.arm, self.rim, self.geo, self.ub, self.uc, self.sg,
-                           _n_chunks(len(c)))  # fmt: skip
+        lower, status, near, far = _exact_pass(c, g, n_groups, self.arm, self.rim, self.geo,
+                                               self.ub, self.uc, self.sg,
+                                               _n_chunks(len(c)))  # fmt: skip
+        if floor is not None:
+            lower = np.maximum(lower, floor)
+        return lower, status, near, far
 
     def exact_cells_status(self, centres_deg):
         c = self._rad(centres_deg)
@@ -880,8 +885,10 @@ class SlewKernel:
                                 _n_chunks(len(centres_rad)))  # fmt: skip
         return int(st), bool(outside)
 
-    def bounded(self, centres_deg, halves_deg, group, lower, tol_m: float, accept_all=False):
-        """Bounded requirements of cells, as Kernel.bounded."""
+    def bounded(self, centres_deg, halves_deg, group, lower, tol_m: float, accept_all=False,
+                floor=None):  # fmt: skip
+        """Bounded requirements of cells, as Kernel.bounded (every piece computed: floor
+        changes nothing)."""
         c = self._rad(centres_deg)
         h = self._rad(halves_deg)
         g = np.ascontiguousarray(group, dtype=np.int64)
