@@ -66,10 +66,11 @@ import numba as nb
 import numpy as np
 
 from fieldc.kernel import sweep
-from fieldc.kernel.capsule import NONE
+from fieldc.kernel.capsule import FAR_SLACK, NONE
 from fieldc.kernel.envelope import (
     FOV_OUT,
     INSIDE,
+    KEEP_SLACK_M,
     _dealt,
     _kinematics,
     _n_chunks,
@@ -460,7 +461,8 @@ def crossing_arcs(hx, hy, nh, rz, axis_x, e2, rmin2, u2lo, u2hi, px_, py_, ox, o
 
 @nb.njit(cache=True)
 def _scratch(n_beams, n_pieces, n_joints):
-    """buf, who, work, sc, cand, piece_z, tab, ptsx, ptsy, ox, oy, dk, ak, stack."""
+    """buf, who, work, sc, cand, piece_z, tab, ptsx, ptsy, ox, oy, dk, ak, stack, and the
+    skip gate (n_beams,) (see _fold)."""
     m = MAX_PTS
     return (
         np.full(n_beams, NONE),
@@ -477,6 +479,7 @@ def _scratch(n_beams, n_pieces, n_joints):
         np.zeros(m),
         np.zeros(m),
         np.zeros((64, 2)),
+        np.full(n_beams, NONE),
     )
 
 
@@ -496,19 +499,55 @@ def _near(px, py, hx, hy, nh, r) -> float:
 
 
 @nb.njit(cache=True)
-def _fold(ox, oy, nc, rc, s, geo, ub, uc, scratch):
+def _far(px, py, hx, hy, nh, r) -> float:
+    """An upper bound of every per-beam value hull_beams_into computes for the hull (hx,
+    hy)[:nh] dilated by r, rounding included; inf where none is proved. Exactly, its
+    farthest point from P is a vertex disk's, max |v - P| + r; in floats as
+    capsule.far_bound argues for a capsule's disks and tangent segments (FAR_SLACK), each
+    offset edge computed as sweep._hull_table computes it: no bound where P lies near an
+    edge's line."""
+    top = 0.0
+    for k in range(nh):
+        top = max(top, math.hypot(hx[k] - px, hy[k] - py))
+        if nh < 2:
+            continue
+        k1 = k + 1 if k + 1 < nh else 0
+        ex, ey = hx[k1] - hx[k], hy[k1] - hy[k]
+        ln = math.hypot(ex, ey)
+        if ln == 0.0:
+            continue
+        dx, dy = (hx[k] + ey / ln * r) - px, (hy[k] - ex / ln * r) - py
+        cr = dx * ey - dy * ex
+        ee = ex * ex + ey * ey
+        if not (cr * cr >= 2e-12 * ee * (dx * dx + dy * dy + ee) and ee >= 1e-100):
+            return np.inf
+    return (top + r) * (1.0 + FAR_SLACK)
+
+
+@nb.njit(cache=True)
+def _fold(ox, oy, nc, rc, s, geo, ub, uc, scratch, keep):
     """The crossing hull's per-beam maxima folded into buf (who: s). Returns (i0, i1,
-    in view)."""
+    in view). A beam where the hull's far bound (_far) stays below buf or keep
+    ((n_beams,), -inf: none) is not computed: there the value changes nothing buf holds
+    (v < buf), or nothing the caller keeps (see Kernel.bounded and exact's floor)."""
     buf, who, cand, piece_z, tab, dk, ak = (scratch[0], scratch[1], scratch[4], scratch[5],
                                             scratch[6], scratch[11], scratch[12])  # fmt: skip
+    gate = scratch[14]
     dlo, dhi = sweep.hull_span(ox, oy, nc, rc, geo, dk, ak)
     if not in_view(dlo, dhi, geo):
         return 0, -1, False
     i0, i1 = beam_range(dlo, dhi, geo)
     if i1 < i0:
         return 0, -1, True
-    sweep.hull_beams_into(ox, oy, nc, rc, dk, ak, i0, i1, geo, ub, uc, cand, piece_z, tab, buf,
-                          np.inf)  # fmt: skip
+    far = _far(geo[0], geo[1], ox, oy, nc, rc)
+    below = True
+    for i in range(i0, i1 + 1):
+        gate[i] = max(buf[i], keep[i])
+        below = below and far < gate[i]
+    if below:
+        return i0, i1, True
+    sweep.hull_beams_into(ox, oy, nc, rc, dk, ak, i0, i1, geo, ub, uc, cand, piece_z, tab, gate,
+                          far)  # fmt: skip
     for i in range(i0, i1 + 1):
         v = piece_z[i]
         piece_z[i] = NONE
@@ -524,7 +563,7 @@ def _place(jx, jy, cs, sn, m, v):
 
 
 @nb.njit(cache=True)
-def _cell(c, h, bounded, arm, rim, geo, ub, uc, sg, scratch, want_near, part=0):
+def _cell(c, h, bounded, arm, rim, geo, ub, uc, sg, scratch, want_near, keep, part=0):
     """Requirements of one cell (bounded) or pose into buf (NONE elsewhere, on entry
     too); who[i]: the piece that set buf[i]; work[s, j]: joint j's share of piece s's
     displacement. Returns (lo, hi, status, near). Where a piece's crossing hull is the
@@ -574,7 +613,7 @@ def _cell(c, h, bounded, arm, rim, geo, ub, uc, sg, scratch, want_near, part=0):
         if not crude:
             if want_near:
                 near = min(near, _near(px, py, ox, oy, nc, rc))
-            i0, i1, seen = _fold(ox, oy, nc, rc, s, geo, ub, uc, scratch)
+            i0, i1, seen = _fold(ox, oy, nc, rc, s, geo, ub, uc, scratch, keep)
             if not seen:
                 status |= FOV_OUT
             elif i1 >= i0:
@@ -617,7 +656,7 @@ def _cell(c, h, bounded, arm, rim, geo, ub, uc, sg, scratch, want_near, part=0):
                     continue
                 if want_near:
                     near = min(near, _near(px, py, ox, oy, nc, rc))
-                i0, i1, seen = _fold(ox, oy, nc, rc, s, geo, ub, uc, scratch)
+                i0, i1, seen = _fold(ox, oy, nc, rc, s, geo, ub, uc, scratch, keep)
                 if not seen:
                     status |= FOV_OUT
                 elif i1 >= i0:
@@ -630,11 +669,11 @@ def _cell(c, h, bounded, arm, rim, geo, ub, uc, sg, scratch, want_near, part=0):
 
 @nb.njit(cache=True)
 def _memo(n_beams, n_joints):
-    """A thread's memo of _memo_cell: key (2 n_joints + 1,) (the joints before the last,
-    centre and half-widths, and the near distance), values (n_beams,), who (n_beams,),
-    ints (4,): valid, lo, hi, status."""
+    """A thread's memo of _memo_cell: key (2 n_joints + 2,) (the joints before the last,
+    centre and half-widths, the near distance and the tag), values (n_beams,), who
+    (n_beams,), ints (4,): valid, lo, hi, status."""
     return (
-        np.zeros(2 * n_joints + 1),
+        np.zeros(2 * n_joints + 2),
         np.full(n_beams, NONE),
         np.zeros(n_beams, dtype=np.int64),
         np.zeros(4, dtype=np.int64),
@@ -642,17 +681,18 @@ def _memo(n_beams, n_joints):
 
 
 @nb.njit(cache=True)
-def _memo_cell(c, h, bounded, arm, rim, geo, ub, uc, sg, scratch, want_near, memo):
+def _memo_cell(c, h, bounded, arm, rim, geo, ub, uc, sg, scratch, want_near, keep, memo, tag):
     """_cell, the pieces of every link but the last taken from memo when the cell memo
-    last saw had the same centre and half-widths on the joints before the last: those
-    pieces depend on nothing else (their work rows stay as they were computed), and in
-    a C-ordered grid they repeat along the last joint. The pieces are folded in the same
-    order either way, so the results are the same bits."""
+    last saw had the same centre and half-widths on the joints before the last and the
+    same tag (a pass's group where keep depends on it): those pieces depend on nothing
+    else (their work rows stay as they were computed), and in a C-ordered grid they
+    repeat along the last joint. The pieces are folded in the same order either way, so
+    the results are the same bits (where keep passes none over)."""
     key, vals, whos, ints = memo
     buf, who = scratch[0], scratch[1]
     n_j = c.shape[0]
     last = n_j - 1
-    hit = ints[0] != 0
+    hit = ints[0] != 0 and key[2 * n_j + 1] == tag
     j = 0
     while hit and j < last:
         hit = key[j] == c[j] and key[n_j + j] == h[j]
@@ -663,16 +703,19 @@ def _memo_cell(c, h, bounded, arm, rim, geo, ub, uc, sg, scratch, want_near, mem
             buf[i] = vals[i]
             who[i] = whos[i]
     else:
-        lo, hi, st, nr = _cell(c, h, bounded, arm, rim, geo, ub, uc, sg, scratch, want_near, 1)
+        lo, hi, st, nr = _cell(c, h, bounded, arm, rim, geo, ub, uc, sg, scratch, want_near, keep,
+                               1)  # fmt: skip
         for j in range(last):
             key[j] = c[j]
             key[n_j + j] = h[j]
         key[2 * n_j] = nr
+        key[2 * n_j + 1] = tag
         for i in range(lo, hi + 1):
             vals[i] = buf[i]
             whos[i] = who[i]
         ints[0], ints[1], ints[2], ints[3] = 1, lo, hi, st
-    lo2, hi2, st2, nr2 = _cell(c, h, bounded, arm, rim, geo, ub, uc, sg, scratch, want_near, 2)
+    lo2, hi2, st2, nr2 = _cell(c, h, bounded, arm, rim, geo, ub, uc, sg, scratch, want_near, keep,
+                               2)  # fmt: skip
     if hi < 0:
         lo, hi = lo2, hi2
     elif hi2 >= 0:
@@ -684,14 +727,18 @@ def _memo_cell(c, h, bounded, arm, rim, geo, ub, uc, sg, scratch, want_near, mem
 
 
 @nb.njit(cache=True, parallel=True, nogil=True)
-def _exact_pass(centres, group, n_groups, arm, rim, geo, ub, uc, sg, n_chunks):
+def _exact_pass(centres, group, n_groups, floor, gated, arm, rim, geo, ub, uc, sg, n_chunks):
+    """As fieldc.kernel.envelope's exact pass (floor, gated), with the crossing points."""
     n, n_joints = centres.shape
     n_beams = geo[4]
-    out = np.full((n_chunks, n_groups, n_beams), NONE)
+    out = np.empty((n_chunks, n_groups, n_beams))
+    for t in range(n_chunks):
+        out[t] = floor
     status = np.zeros(n, dtype=np.int64)
     near = np.empty(n)
     far = np.empty(n)
     zero = np.zeros(n_joints)
+    never = np.full(n_beams, -np.inf)
     order = _dealt(n, n_chunks)
     for t in nb.prange(n_chunks):
         scratch = _scratch(n_beams, arm[0].shape[0], n_joints)
@@ -699,12 +746,13 @@ def _exact_pass(centres, group, n_groups, arm, rim, geo, ub, uc, sg, n_chunks):
         buf = scratch[0]
         for q in range(t * n // n_chunks, (t + 1) * n // n_chunks):
             k = order[q]
+            g = group[k]
+            keep, tag = (out[t, g], g) if gated else (never, 0)
             lo, hi, st, nr = _memo_cell(
-                centres[k], zero, False, arm, rim, geo, ub, uc, sg, scratch, True, memo
+                centres[k], zero, False, arm, rim, geo, ub, uc, sg, scratch, True, keep, memo, tag
             )
             status[k] = st
             near[k] = nr
-            g = group[k]
             mx = NONE
             for i in range(lo, hi + 1):
                 v = buf[i]
@@ -724,6 +772,7 @@ def _exact_cells(centres, arm, rim, geo, ub, uc, sg, n_chunks):
     res = np.full((n, n_beams), np.float32(NONE))
     status = np.zeros(n, dtype=np.int64)
     zero = np.zeros(n_joints)
+    never = np.full(n_beams, -np.inf)
     order = _dealt(n, n_chunks)
     for t in nb.prange(n_chunks):
         scratch = _scratch(n_beams, arm[0].shape[0], n_joints)
@@ -732,7 +781,7 @@ def _exact_cells(centres, arm, rim, geo, ub, uc, sg, n_chunks):
         for q in range(t * n // n_chunks, (t + 1) * n // n_chunks):
             k = order[q]
             lo, hi, st, _ = _memo_cell(
-                centres[k], zero, False, arm, rim, geo, ub, uc, sg, scratch, False, memo
+                centres[k], zero, False, arm, rim, geo, ub, uc, sg, scratch, False, never, memo, 0
             )
             status[k] = st
             for i in range(lo, hi + 1):
@@ -748,6 +797,7 @@ def _exact_mm(centres, arm, rim, geo, ub, uc, sg, col_of, error_m, limit, out, n
     status = np.zeros(n_chunks, dtype=np.int64)
     outside = np.zeros(n_chunks, dtype=np.bool_)
     zero = np.zeros(n_joints)
+    never = np.full(n_beams, -np.inf)
     order = _dealt(n, n_chunks)
     for t in nb.prange(n_chunks):
         scratch = _scratch(n_beams, arm[0].shape[0], n_joints)
@@ -758,7 +808,7 @@ def _exact_mm(centres, arm, rim, geo, ub, uc, sg, col_of, error_m, limit, out, n
             row = out[k]
             row[:] = 0
             lo, hi, st, _ = _memo_cell(
-                centres[k], zero, False, arm, rim, geo, ub, uc, sg, scratch, False, memo
+                centres[k], zero, False, arm, rim, geo, ub, uc, sg, scratch, False, never, memo, 0
             )
             status[t] |= st
             for i in range(lo, hi + 1):
@@ -777,9 +827,11 @@ def _exact_mm(centres, arm, rim, geo, ub, uc, sg, col_of, error_m, limit, out, n
 
 
 @nb.njit(cache=True, parallel=True, nogil=True)
-def _bounded_pass(centres, halves, group, n_groups, lower, tol, accept_all, arm, rim, geo, ub,
-                  uc, sg, n_chunks):  # fmt: skip
-    """As fieldc.kernel.envelope's bounded pass, with the crossing points."""
+def _bounded_pass(centres, halves, group, n_groups, lower, tol, accept_all, floor, arm, rim, geo,
+                  ub, uc, sg, n_chunks):  # fmt: skip
+    """As fieldc.kernel.envelope's bounded pass (floor included), with the crossing
+    points: a crossing hull is passed over on the beams where its far bound stays below
+    keep."""
     n, n_joints = centres.shape
     n_beams = geo[4]
     n_pieces = arm[0].shape[0]
@@ -787,6 +839,9 @@ def _bounded_pass(centres, halves, group, n_groups, lower, tol, accept_all, arm,
     reject = np.zeros(n, dtype=np.bool_)
     split = np.zeros(n, dtype=np.int64)
     status = np.zeros(n, dtype=np.int64)
+    keep = floor - KEEP_SLACK_M
+    if not accept_all:
+        keep = np.minimum(keep, lower + tol)
     order = _dealt(n, n_chunks)
     for t in nb.prange(n_chunks):
         scratch = _scratch(n_beams, n_pieces, n_joints)
@@ -797,7 +852,7 @@ def _bounded_pass(centres, halves, group, n_groups, lower, tol, accept_all, arm,
             k = order[q]
             g = group[k]
             lo, hi, st, _ = _memo_cell(centres[k], halves[k], True, arm, rim, geo, ub, uc, sg,
-                                       scratch, False, memo)  # fmt: skip
+                                       scratch, False, keep[g], memo, g)  # fmt: skip
             status[k] = st
             for s in range(n_pieces):
                 moves[s] = work[s].sum()
@@ -851,16 +906,14 @@ class SlewKernel:
 
     def exact(self, centres_deg, group, n_groups: int, floor=None):
         """Requirements at poses, per group: (lower (n_groups, n_beams) metres, status
-        (n,), near (n,) metres, far (n,) metres), as Kernel.exact (floor: lower is its
-        maximum with floor; every piece is computed)."""
+        (n,), near (n,) metres, far (n,) metres), as Kernel.exact (floor included)."""
         c = self._rad(centres_deg)
         g = np.ascontiguousarray(group, dtype=np.int64)
-        lower, status, near, far = _exact_pass(c, g, n_groups, self.arm, self.rim, self.geo,
-                                               self.ub, self.uc, self.sg,
-                                               _n_chunks(len(c)))  # fmt: skip
-        if floor is not None:
-            lower = np.maximum(lower, floor)
-        return lower, status, near, far
+        gated = floor is not None
+        fl = np.full((n_groups, self.geo[4]), NONE) if floor is None else floor
+        return _exact_pass(c, g, n_groups, np.ascontiguousarray(fl, dtype=np.float64), gated,
+                           self.arm, self.rim, self.geo, self.ub, self.uc, self.sg,
+                           _n_chunks(len(c)))  # fmt: skip
 
     def exact_cells_status(self, centres_deg):
         c = self._rad(centres_deg)
@@ -887,14 +940,14 @@ class SlewKernel:
 
     def bounded(self, centres_deg, halves_deg, group, lower, tol_m: float, accept_all=False,
                 floor=None):  # fmt: skip
-        """Bounded requirements of cells, as Kernel.bounded (every piece computed: floor
-        changes nothing)."""
+        """Bounded requirements of cells, as Kernel.bounded (floor included)."""
         c = self._rad(centres_deg)
         h = self._rad(halves_deg)
         g = np.ascontiguousarray(group, dtype=np.int64)
         lw = np.ascontiguousarray(lower, dtype=np.float64)
-        return _bounded_pass(c, h, g, lw.shape[0], lw, float(tol_m), bool(accept_all), self.arm,
-                             self.rim, self.geo, self.ub, self.uc, self.sg,
+        fl = np.full_like(lw, -np.inf) if floor is None else np.ascontiguousarray(floor, np.float64)
+        return _bounded_pass(c, h, g, lw.shape[0], lw, float(tol_m), bool(accept_all), fl,
+                             self.arm, self.rim, self.geo, self.ub, self.uc, self.sg,
                              _n_chunks(len(c)))  # fmt: skip
 
     def cell_requirements(self, centre_deg, half_deg, bounded: bool = True):
@@ -902,6 +955,7 @@ class SlewKernel:
         c = self._rad(np.atleast_2d(centre_deg))[0]
         h = self._rad(np.atleast_2d(half_deg))[0]
         scratch = _scratch(self.geo[4], len(self.pieces.link), len(c))
+        never = np.full(self.geo[4], -np.inf)
         _cell(c, h, bounded, self.arm, self.rim, self.geo, self.ub, self.uc, self.sg, scratch,
-              False)  # fmt: skip
+              False, never)  # fmt: skip
         return scratch[0].copy()

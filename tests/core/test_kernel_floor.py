@@ -1,5 +1,5 @@
-"""The passes' floor (Kernel.exact and Kernel.bounded with `floor`) changes no result
-that refinement keeps.
+"""The passes' floor (Kernel.exact and Kernel.bounded with `floor`, the slewing kernel's
+likewise) changes no result that refinement keeps.
 
 With a floor a pass leaves out pieces (and, bounded, beams) whose far bound stays below
 what the result already holds: the exact pass's group maxima with the floor, the bounded
@@ -22,9 +22,13 @@ from fieldc.build.cells import proved_halves
 from fieldc.build.pipeline import State, cluster, envelope, geometry, grid, load
 from fieldc.build.refine import refine
 from fieldc.kernel.envelope import KEEP_SLACK_M, NONE
+from fieldc.kernel.geometry import make_beams, make_pieces
+from fieldc.kernel.slew import SlewKernel, slew_geometry
+from fieldc.machine import load_machine
 from fieldc.progress import QUIET
 
 ROOT = Path(__file__).resolve().parents[2]
+SLEW_RUNS = 150  # runs of cells for the slewing kernel (each cell costs more)
 
 
 def floors(lower: np.ndarray, seed: int) -> dict[str, np.ndarray]:
@@ -39,10 +43,19 @@ def floors(lower: np.ndarray, seed: int) -> dict[str, np.ndarray]:
     return {"none": np.full_like(lower, NONE), "lower": lower.copy(), "near": near, "mix": mix}
 
 
-@pytest.mark.parametrize("which", range(4))
+def slewing_setup():
+    """thor-slewing's kernel (the crossing points) and joint ranges."""
+    m = load_machine(ROOT / "machines" / "thor-slewing.yaml")
+    lengths = [j.link.length_m for j in m.arm.joints]
+    geo = slew_geometry(m, m.scanner)
+    kernel = SlewKernel(make_pieces(m), make_beams(m), lengths, m.arm.base_m, geo)
+    return "thor-slewing", kernel, np.array([(j.min_deg, j.max_deg) for j in m.arm.joints])
+
+
+@pytest.mark.parametrize("which", range(5))
 def test_a_floor_changes_no_maximum_and_no_decision(which):
-    name, kernel, ranges = setups()[which]
-    c, h, group = runs_of_cells(ranges, 300 + which, PASS_RUNS)
+    name, kernel, ranges = setups()[which] if which < 4 else slewing_setup()
+    c, h, group = runs_of_cells(ranges, 300 + which, PASS_RUNS if which < 4 else SLEW_RUNS)
     cd, hd = np.degrees(c), np.degrees(h)
     plain = kernel.exact(cd, group, 3)
     lower = plain[0]
@@ -64,7 +77,7 @@ def test_a_floor_changes_no_maximum_and_no_decision(which):
             assert not (differ & (full[0] >= keep)).any(), (name, tag, tol, accept)
             assert (part[0] <= full[0]).all()
             left_out += int(differ.sum())
-    if name == "thor":  # the floors do leave something out (else this proves nothing)
+    if name.startswith("thor"):  # the floors do leave something out (else this proves nothing)
         assert left_out > 0
 
 
