@@ -66,7 +66,7 @@ import numba as nb
 import numpy as np
 
 from fieldc.kernel import sweep
-from fieldc.kernel.capsule import FAR_SLACK, NONE
+from fieldc.kernel.capsule import NONE
 from fieldc.kernel.envelope import (
     FOV_OUT,
     INSIDE,
@@ -499,35 +499,9 @@ def _near(px, py, hx, hy, nh, r) -> float:
 
 
 @nb.njit(cache=True)
-def _far(px, py, hx, hy, nh, r) -> float:
-    """An upper bound of every per-beam value hull_beams_into computes for the hull (hx,
-    hy)[:nh] dilated by r, rounding included; inf where none is proved. Exactly, its
-    farthest point from P is a vertex disk's, max |v - P| + r; in floats as
-    capsule.far_bound argues for a capsule's disks and tangent segments (FAR_SLACK), each
-    offset edge computed as sweep._hull_table computes it: no bound where P lies near an
-    edge's line."""
-    top = 0.0
-    for k in range(nh):
-        top = max(top, math.hypot(hx[k] - px, hy[k] - py))
-        if nh < 2:
-            continue
-        k1 = k + 1 if k + 1 < nh else 0
-        ex, ey = hx[k1] - hx[k], hy[k1] - hy[k]
-        ln = math.hypot(ex, ey)
-        if ln == 0.0:
-            continue
-        dx, dy = (hx[k] + ey / ln * r) - px, (hy[k] - ex / ln * r) - py
-        cr = dx * ey - dy * ex
-        ee = ex * ex + ey * ey
-        if not (cr * cr >= 2e-12 * ee * (dx * dx + dy * dy + ee) and ee >= 1e-100):
-            return np.inf
-    return (top + r) * (1.0 + FAR_SLACK)
-
-
-@nb.njit(cache=True)
 def _fold(ox, oy, nc, rc, s, geo, ub, uc, scratch, keep):
     """The crossing hull's per-beam maxima folded into buf (who: s). Returns (i0, i1,
-    in view). A beam where the hull's far bound (_far) stays below buf or keep
+    in view). A beam where the hull's far bound (sweep.hull_far_bound) stays below buf or keep
     ((n_beams,), -inf: none) is not computed: there the value changes nothing buf holds
     (v < buf), or nothing the caller keeps (see Kernel.bounded and exact's floor)."""
     buf, who, cand, piece_z, tab, dk, ak = (scratch[0], scratch[1], scratch[4], scratch[5],
@@ -539,7 +513,7 @@ def _fold(ox, oy, nc, rc, s, geo, ub, uc, scratch, keep):
     i0, i1 = beam_range(dlo, dhi, geo)
     if i1 < i0:
         return 0, -1, True
-    far = _far(geo[0], geo[1], ox, oy, nc, rc)
+    far = sweep.hull_far_bound(geo[0], geo[1], ox, oy, nc, rc)
     below = True
     for i in range(i0, i1 + 1):
         gate[i] = max(buf[i], keep[i])

@@ -23,7 +23,7 @@ import math
 import numba as nb
 import numpy as np
 
-from fieldc.kernel.capsule import NONE, disk_far, segment_hit
+from fieldc.kernel.capsule import FAR_SLACK, NONE, disk_far, segment_hit
 from fieldc.kernel.footprint import beam_of_angle, beam_range, device_span, in_view, wrap
 
 MAX_HULL = 64  # vertices of the hull of two zonotopes with up to 15 generators each
@@ -86,6 +86,21 @@ def zonotope_hull(ax, ay, bx, by, na, nb_, m, jx, jy, h, lengths, sc, hx, hy):
 
 
 @nb.njit(cache=True, inline="always")
+def _offset_edge(hx, hy, nh, k, r):
+    """Edge k -> k + 1 of a counter-clockwise hull, offset outwards by r: (whether there
+    is one (not for a single point or a degenerate edge), start x, start y, ex, ey)."""
+    if nh < 2:
+        return False, 0.0, 0.0, 0.0, 0.0
+    k1 = k + 1 if k + 1 < nh else 0
+    ex, ey = hx[k1] - hx[k], hy[k1] - hy[k]
+    ln = math.hypot(ex, ey)
+    if ln == 0.0:
+        return False, 0.0, 0.0, 0.0, 0.0
+    nx, ny = ey / ln * r, -ex / ln * r  # outward for a counter-clockwise hull
+    return True, hx[k] + nx, hy[k] + ny, ex, ey
+
+
+@nb.njit(cache=True, inline="always")
 def hull_ray_far(px, py, ux, uy, hx, hy, nh, r) -> float:
     """Far intersection distance of the ray P + t u (t >= 0) with the hull dilated by r
     (disks at the vertices, edges offset outwards); -1 if it misses. The definition:
@@ -93,16 +108,32 @@ def hull_ray_far(px, py, ux, uy, hx, hy, nh, r) -> float:
     best = NONE
     for k in range(nh):
         best = max(best, disk_far(px, py, ux, uy, hx[k], hy[k], r))
-        if nh < 2:
-            continue
-        k1 = k + 1 if k + 1 < nh else 0
-        ex, ey = hx[k1] - hx[k], hy[k1] - hy[k]
-        ln = math.hypot(ex, ey)
-        if ln == 0.0:
-            continue
-        nx, ny = ey / ln * r, -ex / ln * r  # outward for a counter-clockwise hull
-        best = max(best, segment_hit(px, py, ux, uy, hx[k] + nx, hy[k] + ny, ex, ey))
+        edge, q0x, q0y, ex, ey = _offset_edge(hx, hy, nh, k, r)
+        if edge:
+            best = max(best, segment_hit(px, py, ux, uy, q0x, q0y, ex, ey))
     return best
+
+
+@nb.njit(cache=True)
+def hull_far_bound(px, py, hx, hy, nh, r) -> float:
+    """An upper bound of every per-beam value hull_beams_into computes for the hull (hx,
+    hy)[:nh] dilated by r, rounding included; inf where none is proved. Exactly, its
+    farthest point from P is a vertex disk's, max |v - P| + r; in floats as
+    capsule.far_bound argues for a capsule's disks and tangent segments (FAR_SLACK), the
+    offset edges as _hull_table computes them: no bound where P lies near an edge's
+    line."""
+    top = 0.0
+    for k in range(nh):
+        top = max(top, math.hypot(hx[k] - px, hy[k] - py))
+        edge, q0x, q0y, ex, ey = _offset_edge(hx, hy, nh, k, r)
+        if not edge:
+            continue
+        dx, dy = q0x - px, q0y - py
+        cr = dx * ey - dy * ex
+        ee = ex * ex + ey * ey
+        if not (cr * cr >= 2e-12 * ee * (dx * dx + dy * dy + ee) and ee >= 1e-100):
+            return np.inf
+    return (top + r) * (1.0 + FAR_SLACK)
 
 
 @nb.njit(cache=True, inline="always")
@@ -208,15 +239,10 @@ def _hull_table(px, py, hx, hy, nh, r, tab):
         tab[2, k] = wx * wx + wy * wy - r * r
         tab[5, k] = 0.0
         tab[6, k] = 0.0
-        if nh < 2:
+        edge, q0x, q0y, ex, ey = _offset_edge(hx, hy, nh, k, r)
+        if not edge:
             continue
-        k1 = k + 1 if k + 1 < nh else 0
-        ex, ey = hx[k1] - hx[k], hy[k1] - hy[k]
-        ln = math.hypot(ex, ey)
-        if ln == 0.0:
-            continue
-        nx, ny = ey / ln * r, -ex / ln * r  # outward for a counter-clockwise hull
-        dx, dy = (hx[k] + nx) - px, (hy[k] + ny) - py
+        dx, dy = q0x - px, q0y - py
         tab[3, k] = dx
         tab[4, k] = dy
         tab[5, k] = ex
