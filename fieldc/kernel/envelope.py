@@ -165,8 +165,9 @@ ALL, ARM, LAST = 0, 1, 2  # the pieces _pieces_into takes: all, all but the last
 @nb.njit(cache=True)
 def _cell_requirements(c, h, bounded, arm, geo, ub, uc, scratch, enough, want_near):
     """Requirements of one cell (bounded) or pose (not bounded) into buf: _pieces_into of
-    all pieces (see there), none passed over for `keep`."""
-    return _pieces_into(c, h, bounded, arm, geo, ub, uc, scratch, enough, enough, want_near,
+    all pieces (see there), none passed over for a floor (keep -inf)."""
+    never = np.full(geo[4], -np.inf)
+    return _pieces_into(c, h, bounded, arm, geo, ub, uc, scratch, enough, never, want_near,
                         ALL, geo[4], -1)  # fmt: skip
 
 

@@ -54,6 +54,7 @@ def _with_and_without(centres, halves, group, bounded, arm, geo, ub, uc, enough)
     n_pieces = arm[0].shape[0]
     scratch = envelope._scratch(n_beams, n_pieces, n_joints)
     memo = envelope._memo(n_beams, n_joints)
+    never = np.full(n_beams, -np.inf)  # no floor (tests/core/test_kernel_floor.py has it)
     res = []
     for use in (True, False):
         bufs = np.empty((n, n_beams))
@@ -66,7 +67,7 @@ def _with_and_without(centres, halves, group, bounded, arm, geo, ub, uc, enough)
                 sc = scratch
                 lo, hi, st, nr = envelope._requirements(centres[k], halves[k], bounded, arm,
                                                         geo, ub, uc, sc, enough[group[k]],
-                                                        True, memo, group[k])  # fmt: skip
+                                                        never, True, memo, group[k])  # fmt: skip
             else:
                 sc = envelope._scratch(n_beams, n_pieces, n_joints)
                 lo, hi, st, nr = envelope._cell_requirements(centres[k], halves[k], bounded,
