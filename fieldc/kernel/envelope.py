@@ -30,8 +30,8 @@ NONE = capsule.NONE
 # status bits of a cell
 FOV_OUT = 1  # some (bounded) piece reaches outside the field of view
 INSIDE = 2  # the scanner lies inside some (bounded) piece
-# a bounded pass passes over a piece that stays below its group's lower bound less this on
-# every beam of its capsule (see _bounded_pass): far above the rounding of any bound
+# a bounded pass passes over a piece that stays below its group's floor less this on every
+# beam of its capsule (see _bounded_pass): far above the rounding of any bound
 KEEP_SLACK_M = 1e-6
 
 
@@ -332,9 +332,7 @@ def _pieces_into(c, h, bounded, arm, geo, ub, uc, scratch, enough, keep, want_ne
             # lo..hi (written by earlier pieces), the status needs no hull when the
             # capsule is in view, so nothing of this piece can change a result; below
             # keep likewise (see there), on its own beams as on all
-            for i in range(ci0, ci1 + 1):
-                above[i] = max(buf[i], keep[i])
-            if _below(far, above, above, ci0, ci1):
+            if _gate(far, buf, keep, above, ci0, ci1):
                 continue
             gate = above
         m = link[s]
@@ -411,6 +409,17 @@ def _below(far, buf, keep, i0, i1) -> bool:
         if not (far < buf[i] or far < keep[i]):
             return False
     return True
+
+
+@nb.njit(cache=True, inline="always")
+def _gate(far, buf, keep, gate, i0, i1) -> bool:
+    """gate[i] = max(buf[i], keep[i]) on beams i0..i1 (where a value below it need not be
+    computed); returns _below(far, buf, keep, i0, i1)."""
+    below = far < np.inf
+    for i in range(i0, i1 + 1):
+        gate[i] = max(buf[i], keep[i])
+        below = below and far < gate[i]
+    return below
 
 
 @nb.njit(cache=True)

@@ -72,6 +72,7 @@ from fieldc.kernel.envelope import (
     INSIDE,
     KEEP_SLACK_M,
     _dealt,
+    _gate,
     _kinematics,
     _n_chunks,
     _norms,
@@ -514,11 +515,7 @@ def _fold(ox, oy, nc, rc, s, geo, ub, uc, scratch, keep):
     if i1 < i0:
         return 0, -1, True
     far = sweep.hull_far_bound(geo[0], geo[1], ox, oy, nc, rc)
-    below = True
-    for i in range(i0, i1 + 1):
-        gate[i] = max(buf[i], keep[i])
-        below = below and far < gate[i]
-    if below:
+    if _gate(far, buf, keep, gate, i0, i1):
         return i0, i1, True
     sweep.hull_beams_into(ox, oy, nc, rc, dk, ak, i0, i1, geo, ub, uc, cand, piece_z, tab, gate,
                           far)  # fmt: skip
